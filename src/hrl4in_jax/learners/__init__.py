@@ -1,0 +1,1 @@
+"""Learners: `make_train(config)` for flat PPO and HRL4IN."""

@@ -1,0 +1,1 @@
+"""Networks: encoders, the GRU core, action heads and their distributions (Flax Linen)."""

@@ -1,0 +1,1 @@
+"""Pure RL pieces over arrays: GAE, PPO loss, rollout storage, option bookkeeping."""

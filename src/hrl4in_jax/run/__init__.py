@@ -1,0 +1,1 @@
+"""The run layer at the edge: checkpoints, logs, progress display, devices."""
