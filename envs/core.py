@@ -54,9 +54,7 @@ class Box:
     def contains(self, x: Any) -> bool:
         x = np.asarray(x)
         return (
-            x.shape == self.shape
-            and bool(np.all(x >= self.low))
-            and bool(np.all(x <= self.high))
+            x.shape == self.shape and bool(np.all(x >= self.low)) and bool(np.all(x <= self.high))
         )
 
 

@@ -83,9 +83,9 @@ def at_target(s: ToyState) -> jax.Array:
 
 def reward(s: ToyState, action: jax.Array) -> jax.Array:
     """−0.001 per commanded component, +10 on reaching the target (`s` is the new state)."""
-    return -ENERGY_COST * energy(action).astype(jnp.float32) + SUCCESS_REWARD * at_target(
-        s
-    ).astype(jnp.float32)
+    return -ENERGY_COST * energy(action).astype(jnp.float32) + SUCCESS_REWARD * at_target(s).astype(
+        jnp.float32
+    )
 
 
 def _norm_pos(x: jax.Array) -> jax.Array:

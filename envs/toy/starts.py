@@ -12,8 +12,9 @@ from hrl4in_jax.envs.toy.rules import ToyState
 _ROOM_COLS = layout.WALL_COL - 1  # 4 columns per room
 
 
-def make_state(row, col, orientation, target_row, target_col, door=layout.DOOR_CLOSED,
-               step_count=0) -> ToyState:
+def make_state(
+    row, col, orientation, target_row, target_col, door=layout.DOOR_CLOSED, step_count=0
+) -> ToyState:
     """The dynamics state for a given start; accepts ints or (batched) int arrays."""
     as_i32 = lambda x: jnp.asarray(x, jnp.int32)
     return ToyState(
