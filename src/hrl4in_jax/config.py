@@ -1,0 +1,145 @@
+"""Typed, frozen training configs; every field is overridable from the CLI (tyro).
+
+`TrainConfig.validate()` checks every field before anything compiles and raises a one-line
+`ValueError` naming the field and what is allowed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Literal
+
+ENV_NAMES = ("toy", "door")
+ALGOS = ("ppo", "hrl4in")
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvConfig:
+    """Which environment, and its options."""
+
+    name: Literal["toy", "door"] = "toy"
+    max_steps: int = 500
+    """Time limit (truncation) in env steps; 500 toy, 1000 door."""
+    global_map: bool = False
+    """Toy: add the paper's 11×11×4 map observation (fed to a conv encoder)."""
+    timeout_terminal: bool = False
+    """Treat the time limit as terminal (the authors' code) instead of bootstrapping on it."""
+
+
+@dataclasses.dataclass(frozen=True)
+class NetworkConfig:
+    """Per-level actor-critic: Dense trunk → GRU → value and action heads."""
+
+    hidden_size: int = 256
+    gru_size: int = 512
+    conv_features: tuple[int, int, int] = (32, 64, 32)
+    """Channels of the 3 convs of the spatial encoder (toy global map, door depth)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PPOConfig:
+    """Recurrent PPO hyperparameters of one learner (flat PPO, or one HRL4IN level)."""
+
+    lr: float = 1e-4
+    anneal_lr: bool = True
+    """Linear learning-rate decay to 0 over the run."""
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_eps: float = 0.2
+    anneal_clip: bool = False
+    """Linear clip-ε decay to 0 over the run (the authors' LL)."""
+    ent_coef: float = 0.01
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    update_epochs: int = 4
+    num_minibatches: int = 8
+    """Minibatches per epoch, each a set of whole env sequences; must divide num_envs."""
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    """One training run: env, learner, budget, seeds, and the run folder's cadence."""
+
+    algo: Literal["ppo", "hrl4in"] = "ppo"
+    env: EnvConfig = EnvConfig()
+    network: NetworkConfig = NetworkConfig()
+    ppo: PPOConfig = PPOConfig()
+    num_envs: int = 64
+    num_steps: int = 256
+    """Rollout length per update, per env."""
+    total_env_steps: int = 1_000_000
+    """Budget per seed; rounded down to whole updates of num_envs × num_steps."""
+    num_seeds: int = 1
+    """Independent runs trained together, vmapped in one program."""
+    seed: int = 0
+    chunk_updates: int = 10
+    """Updates per compiled chunk; logs and checkpoints happen between chunks."""
+
+    @property
+    def steps_per_update(self) -> int:
+        return self.num_envs * self.num_steps
+
+    @property
+    def num_updates(self) -> int:
+        return self.total_env_steps // self.steps_per_update
+
+    def validate(self) -> TrainConfig:
+        """Raises ValueError naming the first invalid field; returns self when all is well."""
+        _check_choice("algo", self.algo, ALGOS)
+        _check_choice("env.name", self.env.name, ENV_NAMES)
+        _check_positive_int("env.max_steps", self.env.max_steps)
+        _check_positive_int("network.hidden_size", self.network.hidden_size)
+        _check_positive_int("network.gru_size", self.network.gru_size)
+        for i, c in enumerate(self.network.conv_features):
+            _check_positive_int(f"network.conv_features[{i}]", c)
+        validate_ppo("ppo", self.ppo, self.num_envs)
+        for name in ("num_envs", "num_steps", "num_seeds", "chunk_updates"):
+            _check_positive_int(name, getattr(self, name))
+        if self.seed < 0:
+            raise ValueError(f"seed: expected a non-negative integer, got {self.seed}")
+        if self.num_updates < 1:
+            raise ValueError(
+                f"total_env_steps: expected at least num_envs × num_steps = "
+                f"{self.steps_per_update}, got {self.total_env_steps}"
+            )
+        return self
+
+
+def validate_ppo(prefix: str, ppo: PPOConfig, num_envs: int) -> None:
+    """Checks one learner's PPO fields; `prefix` names the config section in messages."""
+    _check_positive_float(f"{prefix}.lr", ppo.lr)
+    for name in ("gamma", "gae_lambda"):
+        _check_unit_interval(f"{prefix}.{name}", getattr(ppo, name))
+    _check_positive_float(f"{prefix}.clip_eps", ppo.clip_eps)
+    for name in ("ent_coef", "vf_coef"):
+        value = getattr(ppo, name)
+        if not value >= 0:
+            raise ValueError(f"{prefix}.{name}: expected a number >= 0, got {value}")
+    _check_positive_float(f"{prefix}.max_grad_norm", ppo.max_grad_norm)
+    _check_positive_int(f"{prefix}.update_epochs", ppo.update_epochs)
+    _check_positive_int(f"{prefix}.num_minibatches", ppo.num_minibatches)
+    if num_envs % ppo.num_minibatches:
+        raise ValueError(
+            f"{prefix}.num_minibatches: expected a divisor of num_envs={num_envs}, "
+            f"got {ppo.num_minibatches}"
+        )
+
+
+def _check_choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise ValueError(f"{name}: expected one of {', '.join(allowed)}, got {value!r}")
+
+
+def _check_positive_int(name: str, value: int) -> None:
+    if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+        raise ValueError(f"{name}: expected a positive integer, got {value!r}")
+
+
+def _check_positive_float(name: str, value: float) -> None:
+    if not value > 0 or value != value or value == float("inf"):
+        raise ValueError(f"{name}: expected a finite number > 0, got {value!r}")
+
+
+def _check_unit_interval(name: str, value: float) -> None:
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"{name}: expected a number in [0, 1], got {value!r}")

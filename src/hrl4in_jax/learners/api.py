@@ -1,0 +1,35 @@
+"""What every learner gives the run layer: pure `init` and `update` functions of one seed.
+
+The run layer vmaps them over seeds, jits `run_updates` once for a chunk of K updates, and does
+logging and checkpointing between chunks; nothing inside reaches the host.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+import jax
+
+Metrics = dict[str, jax.Array]
+
+
+class Learner(NamedTuple):
+    """`init(key) -> train_state`; `update(train_state) -> (train_state, metrics)`.
+
+    `train_state` is a pytree holding everything a run needs to continue exactly (params,
+    optimizer states, env states, recurrent states, RNG keys, the update counter); `metrics` is a
+    flat dict of scalars describing that update (losses, finished-episode statistics, ...).
+    """
+
+    init: Callable[[jax.Array], Any]
+    update: Callable[[Any], tuple[Any, Metrics]]
+
+
+def run_updates(learner: Learner, train_state: Any, num_updates: int) -> tuple[Any, Metrics]:
+    """`num_updates` updates as one `lax.scan`; metrics come back stacked, leaves `[K]`."""
+
+    def body(state, _):
+        return learner.update(state)
+
+    return jax.lax.scan(body, train_state, None, length=num_updates)
