@@ -1,0 +1,103 @@
+"""Checkpoints of the whole train state (all seeds) through orbax's `CheckpointManager`.
+
+Each checkpoint is written to a temporary folder and renamed when complete (orbax's atomic save),
+so an interrupted save never replaces a good checkpoint. The last `keep` checkpoints are kept,
+plus the best one by (mean success, mean return) over seeds.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import jax
+import orbax.checkpoint as ocp
+from orbax.checkpoint.checkpoint_managers import AnyPreservationPolicy, BestN, LatestN
+
+
+class CheckpointError(ValueError):
+    """A checkpoint is missing, unreadable or does not fit this config's train state."""
+
+
+def score_of(metrics: dict[str, float]) -> tuple[float, float]:
+    """Ranking key of a checkpoint: mean success first, then mean return; higher is better."""
+    return metrics["success"], metrics["return"]
+
+
+class Checkpoints:
+    """The checkpoints of one run folder: `save` after good chunks, `restore` on resume."""
+
+    def __init__(self, directory: Path, keep: int):
+        options = ocp.CheckpointManagerOptions(
+            best_fn=score_of,
+            best_mode="max",
+            preservation_policy=AnyPreservationPolicy(
+                [
+                    LatestN(n=keep),
+                    BestN(get_metric_fn=score_of, n=1, keep_checkpoints_without_metrics=False),
+                ]
+            ),
+        )
+        self.directory = Path(directory).absolute()
+        try:
+            self._manager = ocp.CheckpointManager(self.directory, options=options)
+        except Exception as e:  # a damaged step folder fails while orbax lists the steps
+            raise CheckpointError(
+                f"checkpoint: cannot read the checkpoints in {self.directory} ({_reason(e)})"
+            ) from e
+
+    def steps(self) -> list[int]:
+        return sorted(self._manager.all_steps())
+
+    def latest_step(self) -> int | None:
+        return self._manager.latest_step()
+
+    def best_step(self) -> int | None:
+        return self._manager.best_step()
+
+    def save(self, step: int, train_state: Any, success: float, ret: float) -> None:
+        """Starts an asynchronous save of `train_state` as update `step`, ranked by its scores."""
+        scores = {"success": _finite_or_worst(success), "return": _finite_or_worst(ret)}
+        self._manager.save(step, args=ocp.args.StandardSave(train_state), metrics=scores)
+
+    def restore(self, abstract_state: Any, step: int | None = None) -> tuple[int, Any]:
+        """`(step, train_state)` of `step` (default: the latest), shaped like `abstract_state`."""
+        steps = self.steps()
+        if not steps:
+            raise CheckpointError(f"checkpoint: no checkpoint found in {self.directory}")
+        step = steps[-1] if step is None else step
+        if step not in steps:
+            raise CheckpointError(
+                f"checkpoint: no step {step} in {self.directory}; saved steps are {steps}"
+            )
+        target = jax.tree.map(_on_default_device, abstract_state)
+        try:
+            state = self._manager.restore(step, args=ocp.args.StandardRestore(target))
+        except Exception as e:  # orbax raises many types for unreadable or mismatched data
+            raise CheckpointError(
+                f"checkpoint: step {step} in {self.directory} cannot be restored "
+                f"({_reason(e)}); saved steps are {steps}"
+            ) from e
+        return step, state
+
+    def wait(self) -> None:
+        """Blocks until pending saves are on disk."""
+        self._manager.wait_until_finished()
+
+    def close(self) -> None:
+        self._manager.close()
+
+
+def _reason(e: Exception) -> str:
+    first_line = (str(e).strip().splitlines() or [""])[0][:200]
+    return f"{type(e).__name__}: {first_line}"
+
+
+def _finite_or_worst(x: float) -> float:
+    return float(x) if math.isfinite(x) else -math.inf
+
+
+def _on_default_device(leaf: Any) -> jax.ShapeDtypeStruct:
+    device = jax.sharding.SingleDeviceSharding(jax.devices()[0])
+    return jax.ShapeDtypeStruct(leaf.shape, leaf.dtype, sharding=device)

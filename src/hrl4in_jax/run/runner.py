@@ -1,0 +1,241 @@
+"""Drives a learner in compiled chunks of updates over all seeds, with I/O between chunks.
+
+One program `jax.jit(jax.vmap(chunk))` runs K updates for N seeds and is compiled once (plus once
+for a shorter final chunk when K does not divide the run). Between chunks the host reduces the
+metrics, logs them, checks that everything is finite and saves checkpoints. A chunk with a
+non-finite metric or train-state leaf is dropped: the run stops and its checkpoints stay as they
+were.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from hrl4in_jax.config import TrainConfig
+from hrl4in_jax.learners.api import Learner, run_updates
+from hrl4in_jax.run.checkpoints import Checkpoints
+from hrl4in_jax.run.metrics_log import (
+    MetricsLog,
+    is_episode_metric,
+    read_records,
+    reduce_chunk,
+    seed_mean,
+)
+from hrl4in_jax.run.progress import ProgressDisplay
+from hrl4in_jax.run.run_config import RunConfig
+from hrl4in_jax.run.run_folder import RunFolder
+
+
+def seed_keys(seed: int, num_seeds: int) -> jax.Array:
+    """`[N, 2]` uint32 keys; run i's key is fold_in(PRNGKey(seed), i), whatever N is."""
+    base = jax.random.PRNGKey(seed)
+    return jax.vmap(lambda i: jax.random.fold_in(base, i))(jnp.arange(num_seeds))
+
+
+def finite_per_seed(train_state: Any) -> jax.Array:
+    """`[N]` bool: every float leaf of each seed's train state is finite."""
+    leaves = [x for x in jax.tree.leaves(train_state) if jnp.issubdtype(x.dtype, jnp.inexact)]
+    flags = [jnp.isfinite(x).reshape(x.shape[0], -1).all(axis=1) for x in leaves]
+    return jnp.stack(flags).all(axis=0) if flags else jnp.ones((), bool)
+
+
+class SeedChunks:
+    """The learner vmapped over seeds: `init(keys)` and `run(states, k)`, each compiled once."""
+
+    def __init__(self, learner: Learner):
+        self._learner = learner
+        self._init = jax.jit(jax.vmap(learner.init))
+        self._compiled: dict[int, Any] = {}
+        self.compile_s = 0.0
+
+    @property
+    def compiled_lengths(self) -> list[int]:
+        """Chunk lengths compiled so far (one, plus a shorter final chunk if K does not divide)."""
+        return sorted(self._compiled)
+
+    def init(self, keys: jax.Array) -> Any:
+        return self._init(keys)
+
+    def abstract_state(self, keys: jax.Array) -> Any:
+        """Shapes and dtypes of `init(keys)` without running it (for restoring checkpoints)."""
+        return jax.eval_shape(self._init, keys)
+
+    def run(self, states: Any, num_updates: int) -> tuple[Any, dict[str, np.ndarray], np.ndarray]:
+        """`(states, metrics [N, K] on the host, finite [N])` after `num_updates` updates."""
+        if num_updates not in self._compiled:
+            start = time.perf_counter()
+            chunk = lambda s: _chunk(self._learner, s, num_updates)
+            self._compiled[num_updates] = jax.jit(chunk).lower(states).compile()
+            self.compile_s += time.perf_counter() - start
+        states, metrics, finite = self._compiled[num_updates](states)
+        return states, jax.device_get(metrics), np.asarray(finite)
+
+
+def _chunk(learner: Learner, states: Any, num_updates: int):
+    states, metrics = jax.vmap(lambda s: run_updates(learner, s, num_updates))(states)
+    return states, metrics, finite_per_seed(states)
+
+
+def nonfinite_metrics(raw: dict[str, np.ndarray]) -> list[str]:
+    """Non-episode metrics with a non-finite value, and `nonfinite` where the learner raised it.
+
+    Episode statistics may be NaN for an update that finished no episode; nothing else may.
+    """
+    bad = [
+        name
+        for name, values in raw.items()
+        if not is_episode_metric(name) and not np.isfinite(values).all()
+    ]
+    if "nonfinite" in raw and np.any(np.asarray(raw["nonfinite"]) > 0):
+        bad.append("nonfinite")
+    return sorted(set(bad))
+
+
+def train(
+    chunks: SeedChunks,
+    config: TrainConfig,
+    run: RunConfig,
+    folder: RunFolder,
+    preset: str,
+    resume: bool = False,
+) -> dict[str, Any]:
+    """Trains (or, with `resume`, continues from the latest checkpoint) and returns the summary.
+
+    `chunks` is the learner of `config` vmapped over seeds (`SeedChunks(make_train(config))`);
+    its compiled chunks are reused by later calls with the same shapes.
+
+    The summary's `status` is `complete`, `stopped` (by `run.stop_after_updates`), `interrupted`
+    (Ctrl-C; the last finished chunk is saved) or `nonfinite` (nothing of that chunk is saved).
+    """
+    keys = seed_keys(config.seed, config.num_seeds)
+    checkpoints = Checkpoints(folder.checkpoints_path, run.keep_checkpoints)
+    done = 0
+    if resume:
+        latest = checkpoints.latest_step()
+        if latest is not None and latest >= config.num_updates:
+            raise ValueError(
+                f"total_env_steps: the run already did {latest} of {config.num_updates} updates; "
+                f"raise it to continue"
+            )
+        done, states = checkpoints.restore(chunks.abstract_state(keys))
+    else:
+        states = chunks.init(keys)
+    spu = config.steps_per_update
+    stop_at = config.num_updates
+    if run.stop_after_updates is not None:
+        stop_at = min(stop_at, done + run.stop_after_updates)
+    log = MetricsLog(
+        folder.path,
+        run.log_tensorboard,
+        resume_update=done if resume else None,
+        resume_env_steps=done * spu if resume else None,
+    )
+    records = read_records(folder.metrics_path)
+    last = records[-1] if records else None
+    saved = done if resume else None
+    status, message = "complete", ""
+    start = time.perf_counter()
+    env_steps_run, run_s, chunk_index = 0, 0.0, 0
+    display = ProgressDisplay(run.progress, config.num_updates * spu, done * spu, config.num_seeds)
+    try:
+        with display:
+            while done < stop_at:
+                k = min(config.chunk_updates, stop_at - done)
+                compile_before = chunks.compile_s
+                chunk_start = time.perf_counter()
+                new_states, raw, finite = chunks.run(states, k)
+                chunk_s = time.perf_counter() - chunk_start - (chunks.compile_s - compile_before)
+                reduced = reduce_chunk(raw)
+                bad = nonfinite_metrics(raw)
+                if bad or not finite.all():
+                    status = "nonfinite"
+                    message = _nonfinite_message(done, k, bad, finite, saved, folder)
+                    break
+                states, done, chunk_index = new_states, done + k, chunk_index + 1
+                env_steps_run += k * spu * config.num_seeds
+                run_s += chunk_s
+                last = {
+                    "update": done,
+                    "env_steps": done * spu,
+                    "wall_s": round(time.perf_counter() - start, 3),
+                    "chunk_s": round(chunk_s, 4),
+                    "steps_per_s": round(k * spu * config.num_seeds / chunk_s, 1),
+                }
+                last.update((n, v) for n, v in reduced.items() if n not in last)
+                log.write(last)
+                display.update(
+                    done * spu,
+                    last["steps_per_s"],
+                    seed_mean(last.get("episode_return", [])),
+                    seed_mean(last.get("success", [])),
+                )
+                if chunk_index % run.checkpoint_every == 0 or done == stop_at:
+                    _save(checkpoints, done, states, last)
+                    saved = done
+    except KeyboardInterrupt:
+        status, message = "interrupted", f"interrupted after update {done}"
+        if done != saved:
+            _save(checkpoints, done, states, last)
+            saved = done
+    finally:
+        checkpoints.wait()
+        log.close()
+    if status == "complete" and done < config.num_updates:
+        status = "stopped"
+        message = f"stopped after update {done} of {config.num_updates}; --resume to continue"
+    summary = {
+        "status": status,
+        "message": message,
+        "preset": preset,
+        "run_dir": str(folder.path),
+        "updates": done,
+        "num_updates": config.num_updates,
+        "env_steps_per_seed": done * spu,
+        "num_seeds": config.num_seeds,
+        "wall_s": round(time.perf_counter() - start, 3),
+        "compile_s": round(chunks.compile_s, 3),
+        "steps_per_s": round(env_steps_run / run_s, 1) if run_s > 0 else None,
+        "success": (last or {}).get("success"),
+        "success_mean": _json_float(seed_mean((last or {}).get("success", []))),
+        "episode_return": (last or {}).get("episode_return"),
+        "episode_length": (last or {}).get("episode_length"),
+        "latest_checkpoint": checkpoints.latest_step(),
+        "best_checkpoint": checkpoints.best_step(),
+    }
+    checkpoints.close()
+    folder.write_summary(summary)
+    return summary
+
+
+def _save(checkpoints: Checkpoints, step: int, states: Any, record: dict[str, Any] | None) -> None:
+    record = record or {}
+    success = seed_mean(record.get("success", []))
+    ret = seed_mean(record.get("episode_return", []))
+    checkpoints.save(step, states, success, ret)
+
+
+def _nonfinite_message(
+    done: int, k: int, bad: list[str], finite: np.ndarray, saved: int | None, folder: RunFolder
+) -> str:
+    what = list(bad)
+    if not finite.all():
+        seeds = ", ".join(str(i) for i in np.flatnonzero(~finite))
+        what.append(f"train state of seed {seeds}")
+    kept = (
+        f"the last good checkpoint is update {saved} in {folder.checkpoints_path}"
+        if saved is not None
+        else "no checkpoint had been saved yet"
+    )
+    return (
+        f"non-finite values in updates {done + 1}–{done + k} ({', '.join(what)}); "
+        f"stopped without saving them; {kept}"
+    )
+
+
+def _json_float(x: float) -> float | None:
+    return None if x != x else x

@@ -1,0 +1,84 @@
+"""Checkpoints: keep the last k plus the best, restore exactly, clear errors when they can't."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from hrl4in_jax.run.checkpoints import CheckpointError, Checkpoints
+
+
+def state(offset: float):
+    return {
+        "params": {"w": jnp.arange(6.0).reshape(2, 3) + offset},
+        "key": jax.random.PRNGKey(int(offset)),
+        "update": jnp.int32(offset),
+    }
+
+
+ABSTRACT = jax.eval_shape(lambda: state(0.0))
+
+
+def test_keeps_the_last_k_and_the_best_by_success_then_return(tmp_path):
+    ckpt = Checkpoints(tmp_path / "ckpt", keep=2)
+    scores = [(0.1, 5.0), (0.9, 1.0), (0.9, 2.0), (0.2, float("nan")), (0.3, 0.0), (0.4, -1.0)]
+    for step, (success, ret) in enumerate(scores, start=1):
+        ckpt.save(step, state(step), success, ret)
+    ckpt.wait()
+    assert ckpt.steps() == [3, 5, 6]  # best (0.9 success, higher return), then the last two
+    assert ckpt.best_step() == 3 and ckpt.latest_step() == 6
+    ckpt.close()
+    reopened = Checkpoints(tmp_path / "ckpt", keep=2)
+    assert reopened.best_step() == 3
+
+
+def test_restores_exactly(tmp_path):
+    ckpt = Checkpoints(tmp_path / "ckpt", keep=3)
+    ckpt.save(4, state(4.0), 0.0, 0.0)
+    ckpt.save(7, state(7.0), 0.0, 0.0)
+    ckpt.wait()
+    for step, restored in (ckpt.restore(ABSTRACT), ckpt.restore(ABSTRACT, step=4)):
+        expected = state(float(step))
+        for a, b in zip(jax.tree.leaves(restored), jax.tree.leaves(expected), strict=True):
+            assert a.dtype == b.dtype
+            np.testing.assert_array_equal(a, b)
+    assert ckpt.restore(ABSTRACT)[0] == 7
+
+
+def test_missing_checkpoint_is_a_one_line_error(tmp_path):
+    with pytest.raises(CheckpointError, match="^checkpoint: no checkpoint found in") as err:
+        Checkpoints(tmp_path / "empty", keep=1).restore(ABSTRACT)
+    assert "\n" not in str(err.value)
+    ckpt = Checkpoints(tmp_path / "one", keep=1)
+    ckpt.save(2, state(2.0), 0.0, 0.0)
+    ckpt.wait()
+    with pytest.raises(CheckpointError, match=r"no step 5 .* saved steps are \[2\]"):
+        ckpt.restore(ABSTRACT, step=5)
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # orbax's readers
+def test_corrupt_checkpoint_is_a_one_line_error(tmp_path):
+    ckpt = Checkpoints(tmp_path / "ckpt", keep=1)
+    ckpt.save(3, state(3.0), 0.0, 0.0)
+    ckpt.wait()
+    data = [p for p in (tmp_path / "ckpt" / "3" / "default").rglob("*") if p.is_file()]
+    for path in data:
+        path.write_bytes(b"garbage")
+    with pytest.raises(CheckpointError, match=r"^checkpoint: step 3 in .* cannot be restored") as e:
+        Checkpoints(tmp_path / "ckpt", keep=1).restore(ABSTRACT)
+    assert "\n" not in str(e.value)
+    (tmp_path / "ckpt" / "3" / "metrics" / "metrics").write_text("garbage")
+    with pytest.raises(CheckpointError, match=r"^checkpoint: cannot read the checkpoints in"):
+        Checkpoints(tmp_path / "ckpt", keep=1)
+
+
+def test_a_checkpoint_of_another_shape_is_a_one_line_error(tmp_path):
+    ckpt = Checkpoints(tmp_path / "ckpt", keep=1)
+    ckpt.save(1, state(1.0), 0.0, 0.0)
+    ckpt.wait()
+    wider = jax.eval_shape(lambda: dict(state(0.0), params={"w": jnp.zeros((2, 4))}))
+    with pytest.raises(CheckpointError, match="cannot be restored") as e:
+        ckpt.restore(wider)
+    assert "\n" not in str(e.value)

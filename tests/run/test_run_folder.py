@@ -1,0 +1,67 @@
+"""The run folder's config round trip, and which config changes a resume accepts."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from hrl4in_jax.config import NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.run import config_io
+from hrl4in_jax.run.run_config import RunConfig
+from hrl4in_jax.run.run_folder import RunFolder, check_resumable
+
+CONFIG = TrainConfig(network=NetworkConfig(gru_size=32), ppo=PPOConfig(lr=3e-4), num_seeds=3)
+
+
+def test_config_round_trips_through_the_run_folder(tmp_path):
+    folder = RunFolder(tmp_path / "run").create()
+    run = RunConfig(checkpoint_every=4, progress="lines")
+    folder.write_config("toy-ppo", CONFIG, run)
+    assert folder.read_config() == ("toy-ppo", CONFIG, run)
+    assert isinstance(folder.read_config()[1].network.conv_features, tuple)
+
+
+def test_a_folder_holding_a_run_is_not_reused(tmp_path):
+    folder = RunFolder(tmp_path / "run").create()
+    folder.write_config("toy-ppo", CONFIG, RunConfig())
+    with pytest.raises(ValueError, match="^run_dir: .* already holds a run; pass --resume"):
+        RunFolder(tmp_path / "run").create()
+
+
+def test_unreadable_or_missing_config_is_a_one_line_error(tmp_path):
+    with pytest.raises(ValueError, match="^resume: .*config.yaml not found"):
+        RunFolder(tmp_path / "nothing").read_config()
+    folder = RunFolder(tmp_path / "run").create()
+    folder.config_path.write_text("train: {bogus: 1}\nrun: {}\npreset: x\n")
+    with pytest.raises(ValueError, match="^resume: cannot read .*bogus: not a field"):
+        folder.read_config()
+
+
+def test_differing_fields_are_named_with_dots():
+    other = dataclasses.replace(CONFIG, ppo=PPOConfig(lr=1e-4), seed=2)
+    assert config_io.differing_fields(CONFIG, other) == [
+        ("ppo.lr", 3e-4, 1e-4),
+        ("seed", 0, 2),
+    ]
+
+
+def test_resume_accepts_budget_and_chunking_changes_only(tmp_path):
+    longer = dataclasses.replace(CONFIG, total_env_steps=5_000_000, chunk_updates=7)
+    check_resumable(CONFIG, longer, tmp_path)
+    changed = dataclasses.replace(longer, num_seeds=2, network=NetworkConfig(gru_size=64))
+    with pytest.raises(ValueError) as err:
+        check_resumable(CONFIG, changed, tmp_path)
+    message = str(err.value)
+    assert message.startswith("resume: the config differs from")
+    assert "network.gru_size (32 → 64)" in message and "num_seeds (3 → 2)" in message
+    assert "total_env_steps" not in message.split(";")[0] and "\n" not in message
+
+
+def test_run_config_validation_names_the_field():
+    with pytest.raises(ValueError, match="^checkpoint_every: expected a positive integer"):
+        RunConfig(checkpoint_every=0).validate()
+    with pytest.raises(ValueError, match="^progress: expected one of bar, lines, off"):
+        RunConfig(progress="loud").validate()  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="^stop_after_updates: expected a positive integer"):
+        RunConfig(stop_after_updates=0).validate()

@@ -1,0 +1,134 @@
+"""The chunked runner: ≡ one uninterrupted scan, exact resume, seeds, and the non-finite guard."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import jax
+import numpy as np
+import pytest
+from fake_learner import make_fake_learner, tiny_config
+
+from hrl4in_jax.learners.api import run_updates
+from hrl4in_jax.run import runner
+from hrl4in_jax.run.checkpoints import Checkpoints
+from hrl4in_jax.run.run_config import RunConfig
+from hrl4in_jax.run.run_folder import RunFolder
+
+QUIET = RunConfig(progress="off", log_tensorboard=False, checkpoint_every=1)
+LEARNER = make_fake_learner()
+
+
+@pytest.fixture(scope="module")
+def chunks():
+    """The fake learner's compiled chunks, shared so each chunk length compiles once."""
+    return runner.SeedChunks(LEARNER)
+
+
+def assert_trees_equal(a, b):
+    assert jax.tree.structure(a) == jax.tree.structure(b)
+    for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True):
+        np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+
+
+def latest_state(folder, learner, config):
+    keys = runner.seed_keys(config.seed, config.num_seeds)
+    abstract = runner.SeedChunks(learner).abstract_state(keys)
+    return Checkpoints(folder.checkpoints_path, keep=3).restore(abstract)
+
+
+def uninterrupted(learner, config, num_updates):
+    keys = runner.seed_keys(config.seed, config.num_seeds)
+    states = jax.vmap(learner.init)(keys)
+    return jax.vmap(lambda s: run_updates(learner, s, num_updates))(states)
+
+
+def test_chunked_run_equals_one_uninterrupted_scan(tmp_path, chunks):
+    learner, config = LEARNER, tiny_config(7, num_seeds=2)  # chunks of 3, 3, 1
+    folder = RunFolder(tmp_path / "run").create()
+    summary = runner.train(chunks, config, QUIET, folder, "test")
+    assert summary["status"] == "complete" and summary["updates"] == 7
+    step, state = latest_state(folder, learner, config)
+    expected, metrics = uninterrupted(learner, config, 7)
+    assert step == 7
+    assert_trees_equal(state, expected)
+    last = json.loads(folder.metrics_path.read_text().splitlines()[-1])
+    np.testing.assert_allclose(last["loss/total"], np.asarray(metrics["loss/total"])[:, -1])
+
+
+def test_resume_continues_the_identical_trajectory(tmp_path, chunks):
+    learner, config = LEARNER, tiny_config(8, num_seeds=2)
+    whole = RunFolder(tmp_path / "whole").create()
+    runner.train(chunks, config, QUIET, whole, "test")
+    split = RunFolder(tmp_path / "split").create()
+    first = runner.train(
+        chunks, config, dataclasses.replace(QUIET, stop_after_updates=4), split, "test"
+    )
+    assert first["status"] == "stopped" and first["latest_checkpoint"] == 4
+    fresh = runner.SeedChunks(make_fake_learner())  # as a new process would build it
+    second = runner.train(fresh, config, QUIET, split, "test", resume=True)
+    assert second["status"] == "complete" and second["updates"] == 8
+    assert_trees_equal(latest_state(split, learner, config), latest_state(whole, learner, config))
+    updates = [json.loads(line)["update"] for line in split.metrics_path.read_text().splitlines()]
+    assert updates == [3, 4, 7, 8]
+
+
+def test_resume_drops_log_lines_written_after_the_checkpoint(tmp_path, chunks):
+    config = tiny_config(9, num_seeds=2)
+    folder = RunFolder(tmp_path / "run").create()
+    sparse = dataclasses.replace(QUIET, checkpoint_every=2, stop_after_updates=6)
+    runner.train(chunks, config, sparse, folder, "test")  # logs 3, 6; saves 6 (the end)
+    with folder.metrics_path.open("a") as f:  # as if a crash came after logging update 9
+        f.write(json.dumps({"update": 9, "env_steps": 72}) + "\n")
+    runner.train(chunks, config, QUIET, folder, "test", resume=True)
+    updates = [json.loads(line)["update"] for line in folder.metrics_path.read_text().splitlines()]
+    assert updates == [3, 6, 9]
+
+
+def test_seed_i_of_a_vmapped_run_equals_that_seed_alone():
+    learner, config = LEARNER, tiny_config(3, num_seeds=3)
+    together, _ = uninterrupted(learner, config, 3)
+    key = runner.seed_keys(config.seed, 3)[1]
+    alone, _ = run_updates(learner, learner.init(key), 3)
+    assert_trees_equal(jax.tree.map(lambda x: x[1], together), alone)
+    np.testing.assert_array_equal(runner.seed_keys(0, 1)[0], runner.seed_keys(0, 3)[0])
+
+
+def test_one_compiled_chunk_is_reused():
+    chunks = runner.SeedChunks(LEARNER)
+    states = chunks.init(runner.seed_keys(0, 2))
+    for _ in range(3):
+        states, metrics, finite = chunks.run(states, 3)
+    assert chunks.compiled_lengths == [3]
+    assert metrics["loss/total"].shape == (2, 3) and finite.tolist() == [True, True]
+
+
+def test_nonfinite_params_stop_the_run_and_keep_the_last_good_checkpoint(tmp_path):
+    config = tiny_config(9, num_seeds=2)  # chunks 1–3, 4–6 (NaN at 5), 7–9
+    folder = RunFolder(tmp_path / "run").create()
+    poisoned = runner.SeedChunks(make_fake_learner(nan_at_update=5))
+    summary = runner.train(poisoned, config, QUIET, folder, "test")
+    assert summary["status"] == "nonfinite"
+    assert "updates 4–6" in summary["message"] and "update 3" in summary["message"]
+    assert summary["updates"] == 3 and summary["latest_checkpoint"] == 3
+    step, state = latest_state(folder, LEARNER, config)
+    assert step == 3
+    assert_trees_equal(state, uninterrupted(LEARNER, config, 3)[0])
+    assert len(folder.metrics_path.read_text().splitlines()) == 1
+    assert json.loads(folder.summary_path.read_text())["status"] == "nonfinite"
+
+
+def test_nonfinite_metric_alone_also_stops():
+    raw = {"loss/total": np.array([[1.0, np.nan]]), "episode_return": np.array([[np.nan, 1.0]])}
+    assert runner.nonfinite_metrics(raw) == ["loss/total"]
+    assert runner.nonfinite_metrics({"nonfinite": np.array([[0, 1]])}) == ["nonfinite"]
+    assert runner.nonfinite_metrics({"nonfinite": np.array([[0, 0]])}) == []
+
+
+def test_resume_of_a_finished_run_names_the_budget_field(tmp_path, chunks):
+    config = tiny_config(3, num_seeds=2)
+    folder = RunFolder(tmp_path / "run").create()
+    runner.train(chunks, config, QUIET, folder, "test")
+    with pytest.raises(ValueError, match=r"^total_env_steps: the run already did 3 of 3"):
+        runner.train(chunks, config, QUIET, folder, "test", resume=True)
