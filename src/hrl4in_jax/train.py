@@ -1,0 +1,138 @@
+"""The trainer CLI: `python -m hrl4in_jax.train [PRESET] [--field value ...]`.
+
+The preset gives every field's default and the flags override them (`--ppo.lr 3e-4`,
+`--num-seeds 7`). `--resume RUN_DIR` starts from that run's saved config instead and continues
+its trajectory from the latest checkpoint. Bad input exits with code 2 and one line naming the
+field; a run stopped by non-finite values exits with code 1.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import importlib
+import json
+import sys
+from pathlib import Path
+from typing import Annotated, Literal
+
+import tyro
+
+from hrl4in_jax.config import TrainConfig
+from hrl4in_jax.learners.api import Learner
+from hrl4in_jax.presets import DEFAULT_PRESET, PRESETS
+from hrl4in_jax.run import runner
+from hrl4in_jax.run.checkpoints import CheckpointError
+from hrl4in_jax.run.run_config import RunConfig
+from hrl4in_jax.run.run_folder import RunFolder, check_resumable
+
+PresetName = Literal[tuple(PRESETS)]  # type: ignore[valid-type]
+
+LEARNERS = {"ppo": "hrl4in_jax.learners.ppo"}
+"""Module of each algo's `make_train(config) -> Learner`, imported on use."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """Everything one invocation needs: the preset, the train config and the run options."""
+
+    preset: Annotated[
+        tyro.conf.Positional[PresetName | None],
+        tyro.conf.arg(metavar="[PRESET]"),
+    ] = None
+    """Named preset (see the list above); default: the resumed run's, else the default preset."""
+    train: Annotated[TrainConfig, tyro.conf.arg(name="")] = TrainConfig()
+    run: Annotated[RunConfig, tyro.conf.arg(name="")] = RunConfig()
+
+
+def description() -> str:
+    width = max(len(name) for name in PRESETS)
+    lines = [f"  {name:<{width}}  {p.description}" for name, p in PRESETS.items()]
+    return (
+        "Train a learner on a named preset; flags override any field.\n\n"
+        f"Presets (default {DEFAULT_PRESET}):\n" + "\n".join(lines)
+    )
+
+
+def parse(args: list[str]) -> tuple[str, TrainConfig, RunConfig]:
+    """`(preset, train, run)` from the command line; bad input raises a one-line ValueError.
+
+    Parsed twice: first to learn the preset (or the run to resume), then with that as defaults,
+    so `toy-ppo --help` shows toy-ppo's values.
+    """
+    first = _cli(
+        [a for a in args if a not in ("-h", "--help")], Job(train=PRESETS[DEFAULT_PRESET].config)
+    )
+    if first.preset is not None:
+        preset, base_train, base_run = first.preset, PRESETS[first.preset].config, RunConfig()
+    elif first.run.resume is not None:
+        preset, base_train, base_run = RunFolder(first.run.resume).read_config()
+        base_run = dataclasses.replace(base_run, run_dir=None, resume=None)
+    else:
+        preset, base_train, base_run = DEFAULT_PRESET, PRESETS[DEFAULT_PRESET].config, RunConfig()
+    job = _cli(args, Job(preset=first.preset, train=base_train, run=base_run))
+    return preset, job.train.validate(), job.run.validate()
+
+
+def _cli(args: list[str], default: Job) -> Job:
+    return tyro.cli(
+        Job,
+        args=args,
+        default=default,
+        description=description(),
+        prog="python -m hrl4in_jax.train",
+    )
+
+
+def make_learner(config: TrainConfig) -> Learner:
+    if config.algo not in LEARNERS:
+        raise ValueError(
+            f"algo: {config.algo!r} has no learner yet; expected one of {', '.join(LEARNERS)}"
+        )
+    return importlib.import_module(LEARNERS[config.algo]).make_train(config)
+
+
+def prepare(preset: str, train: TrainConfig, run: RunConfig) -> tuple[RunFolder, bool]:
+    """The run folder, and whether it is resumed; checks a resume against the saved config."""
+    if run.resume is None:
+        stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+        folder = RunFolder(run.run_dir or f"runs/{preset}-{stamp}").create()
+    else:
+        if run.run_dir is not None and Path(run.run_dir) != Path(run.resume):
+            raise ValueError("run_dir: a resumed run continues in its own folder; drop --run-dir")
+        folder = RunFolder(run.resume)
+        check_resumable(folder.read_config()[1], train, folder.path)
+    folder.write_config(preset, train, run)
+    return folder, run.resume is not None
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs the CLI; returns the exit code (0 done, 1 stopped on non-finite values, 2 bad input)."""
+    try:
+        preset, train, run = parse(sys.argv[1:] if argv is None else argv)
+        learner = make_learner(train)
+        folder, resume = prepare(preset, train, run)
+        summary = runner.train(runner.SeedChunks(learner), train, run, folder, preset, resume)
+    except (ValueError, CheckpointError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(json.dumps(summary))
+    print(report(summary))
+    return 1 if summary["status"] == "nonfinite" else 0
+
+
+def report(summary: dict) -> str:
+    """The closing line: status, env steps, success rate (mean and per seed)."""
+    seeds = summary["success"] or []
+    per_seed = ", ".join("-" if s is None else f"{s:.2f}" for s in seeds)
+    mean = summary["success_mean"]
+    mean_text = "-" if mean is None else f"{mean:.3f}"
+    text = (
+        f"{summary['status']}: {summary['env_steps_per_seed']:,} env steps per seed, "
+        f"success rate {mean_text} (per seed: {per_seed}); run folder {summary['run_dir']}"
+    )
+    return text + (f"\n{summary['message']}" if summary["message"] else "")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
