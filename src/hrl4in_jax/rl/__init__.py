@@ -1,1 +1,18 @@
 """Pure RL pieces over arrays: GAE, PPO loss, rollout storage, option bookkeeping."""
+
+from hrl4in_jax.rl.gae import gae
+from hrl4in_jax.rl.ppo_loss import masked_mean, normalize_advantages, ppo_objective
+from hrl4in_jax.rl.ppo_update import make_optimizer, ppo_epochs
+from hrl4in_jax.rl.rollout import RolloutCarry, Transition, collect
+
+__all__ = [
+    "RolloutCarry",
+    "Transition",
+    "collect",
+    "gae",
+    "make_optimizer",
+    "masked_mean",
+    "normalize_advantages",
+    "ppo_epochs",
+    "ppo_objective",
+]
