@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import abc
 import dataclasses
+from collections.abc import Callable
 from typing import Any
 
 import jax
@@ -164,3 +165,30 @@ class Wrapper(Env):
         if name == "env":
             raise AttributeError(name)
         return getattr(self.env, name)
+
+
+@dataclasses.dataclass(frozen=True)
+class SubgoalSpace:
+    """An env's side of a two-level learner: where subgoals live and what the selector masks.
+
+    Points are arrays `[..., dim]` in the env's normalised units. Selector value e picks
+    `action_masks[e]` (which command components pass) and `subgoal_masks[e]` (which subgoal
+    components count). `potential` is the env's own LL potential (the authors' form), if any.
+    """
+
+    dim: int
+    half_range: float  # the HL's relative subgoal mean lies in [-half_range, half_range]
+    selector_names: tuple[str, ...]
+    action_masks: np.ndarray  # [E, action components]
+    subgoal_masks: np.ndarray  # [E, dim]
+    energy: np.ndarray  # [E] the paper's symbolic energy per step under each selector
+    achieved: Callable[[dict[str, jax.Array]], jax.Array]  # obs -> x
+    difference: Callable[[jax.Array, jax.Array], jax.Array]  # (x*, x) -> x* − x, wrapped
+    relative: Callable[[jax.Array, jax.Array], jax.Array]  # (x*, x) -> the LL's view of x* − x
+    reached: Callable[[jax.Array, jax.Array, jax.Array], jax.Array]  # (x*, x, mask) -> bool
+    mask_action: Callable[[jax.Array, jax.Array], jax.Array]  # (action, action mask) -> action
+    potential: Callable[[jax.Array, jax.Array, jax.Array], jax.Array] | None = None
+
+    @property
+    def num_selectors(self) -> int:
+        return len(self.selector_names)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from hrl4in_jax.envs.core import Box, Env, MultiDiscrete, State
-from hrl4in_jax.envs.toy import layout, rules, starts
+from hrl4in_jax.envs.core import Box, Env, MultiDiscrete, State, SubgoalSpace
+from hrl4in_jax.envs.toy import layout, rules, starts, subgoals
 from hrl4in_jax.envs.toy.rules import ToyState
 
 ACTION_NVEC = (4, 3)  # (base, arm)
@@ -39,6 +39,11 @@ class ToyEnv(Env):
     @property
     def action_spec(self) -> MultiDiscrete:
         return MultiDiscrete(ACTION_NVEC)
+
+    @property
+    def subgoal_space(self) -> SubgoalSpace:
+        """HRL4IN's subgoal space (the normalised sensor) and embodiment masks."""
+        return subgoals.SUBGOAL_SPACE
 
     def observe(self, s: ToyState) -> dict[str, jax.Array]:
         obs = {"sensor": rules.sensor(s), "auxiliary_sensor": rules.auxiliary_sensor(s)}

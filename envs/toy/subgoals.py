@@ -10,6 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from hrl4in_jax.envs.core import SubgoalSpace
 from hrl4in_jax.envs.toy import layout
 
 BASE_ONLY, ARM_ONLY, BASE_AND_ARM = 0, 1, 2
@@ -89,3 +90,19 @@ def original_potential(subgoal_abs: jax.Array, x: jax.Array, subgoal_mask: jax.A
     theta_goal = goal[..., 2].astype(jnp.float32) * _QUARTER
     theta = x[..., 2] * _HEADING_RANGE
     return l1 - subgoal_mask[..., 2] * jnp.cos(theta - theta_goal)
+
+
+SUBGOAL_SPACE = SubgoalSpace(
+    dim=SUBGOAL_DIM,
+    half_range=SUBGOAL_HALF_RANGE,
+    selector_names=SELECTOR_NAMES,
+    action_masks=ACTION_MASKS,
+    subgoal_masks=SUBGOAL_MASKS,
+    energy=ENERGY_PER_PART,
+    achieved=achieved,
+    difference=difference,
+    relative=relative,
+    reached=reached,
+    mask_action=mask_action,
+    potential=original_potential,
+)

@@ -1,0 +1,176 @@
+"""The two-level rollout scan: HL (every step, kept at option starts), LL, env, options.
+
+Per step: the HL acts on the observation with its own GRU, and its sample is kept with
+`jnp.where` only where an option starts (a `decision`); the LL acts on the observation plus the
+masked relative subgoal; the env receives the LL's command with masked components neutralised;
+then the option advances and the LL is paid its intrinsic reward. The HL's GRU state moves only
+at decisions and resets at episode starts; the LL's resets at every option start.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from hrl4in_jax.envs.core import Env, State, SubgoalSpace
+from hrl4in_jax.nn.actor_critic import ActorCritic
+from hrl4in_jax.rl import options as opts
+from hrl4in_jax.rl.intrinsic import intrinsic_reward
+
+
+@struct.dataclass
+class HRLCarry:
+    """What one rollout hands the next (an option may run on across the boundary)."""
+
+    env_state: State  # batched over envs
+    ll_hidden: jax.Array  # [N, G]
+    hl_hidden: jax.Array  # [N, G], the HL's state after its last decision
+    episode_start: jax.Array  # [N] bool, the current observation starts an episode
+    options: opts.Options
+    key: jax.Array
+
+
+@struct.dataclass
+class HRLTransition:
+    """One step per env; stacked by the scan into leaves `[T, N, ...]`."""
+
+    obs: dict[str, jax.Array]  # the env observation acted on
+    ll_extra: dict[str, jax.Array]  # the LL's extra inputs (relative subgoal, masks)
+    episode_start: jax.Array
+    decision: jax.Array  # an option starts here: the HL entries count
+    hl_action: tuple  # the HL's sample (relative subgoal, [selector])
+    hl_log_prob: jax.Array
+    hl_value: jax.Array
+    hl_final_value: jax.Array  # HL value of the pre-reset final obs (truncation bootstrap)
+    ll_action: jax.Array  # the LL's unmasked sample
+    ll_log_prob: jax.Array
+    ll_value: jax.Array
+    ll_reward: jax.Array  # intrinsic
+    option_end: jax.Array  # the LL's terminal flag
+    reached: jax.Array
+    selector: jax.Array
+    option_length: jax.Array  # LL steps of the option so far, after this step
+    reward: jax.Array
+    terminated: jax.Array
+    truncated: jax.Array
+    metrics: dict[str, jax.Array]
+
+
+@struct.dataclass
+class HRLSetup:
+    """The static pieces of a two-level rollout."""
+
+    env: Env = struct.field(pytree_node=False)
+    space: SubgoalSpace = struct.field(pytree_node=False)
+    hl_model: ActorCritic = struct.field(pytree_node=False)
+    ll_model: ActorCritic = struct.field(pytree_node=False)
+    use_selector: bool = struct.field(pytree_node=False)
+    option_len: int = struct.field(pytree_node=False)
+    intrinsic: str = struct.field(pytree_node=False)
+    intrinsic_scale: float = struct.field(pytree_node=False)
+    bootstrap_truncation: bool = struct.field(pytree_node=False)
+
+
+def hl_selector(setup: HRLSetup, hl_action: tuple) -> jax.Array:
+    """The embodiment selector of an HL sample ([N]); base+arm (the last) without a selector."""
+    if setup.use_selector:
+        return hl_action[1][..., 0]
+    return jnp.full(hl_action[0].shape[:-1], setup.space.num_selectors - 1, jnp.int32)
+
+
+def ll_observation(obs: dict[str, jax.Array], extra: dict[str, jax.Array]) -> dict:
+    return {**obs, **extra}
+
+
+def collect_hrl(
+    setup: HRLSetup, hl_params: Any, ll_params: Any, carry: HRLCarry, num_steps: int
+) -> tuple[HRLCarry, HRLTransition]:
+    """`num_steps` steps of the two-level agent in the (AutoReset-wrapped, vmapped) env."""
+    env_step = jax.vmap(setup.env.step)
+    space = setup.space
+
+    def step(c: HRLCarry, _):
+        key, hl_key, ll_key = jax.random.split(c.key, 3)
+        obs = c.env_state.obs
+        x = space.achieved(obs)
+        hl_hidden_new, hl_dist, hl_value = setup.hl_model.apply(
+            hl_params, c.hl_hidden, obs, c.episode_start
+        )
+        hl_action = hl_dist.sample(hl_key)
+        decision = c.options.need_decision
+        hl_hidden = jnp.where(decision[:, None], hl_hidden_new, c.hl_hidden)
+        options = opts.start(space, c.options, x, hl_action[0], hl_selector(setup, hl_action))
+
+        extra = opts.ll_inputs(space, options, x)
+        ll_hidden, ll_dist, ll_value = setup.ll_model.apply(
+            ll_params, c.ll_hidden, ll_observation(obs, extra), decision
+        )
+        ll_action = ll_dist.sample(ll_key)
+        state = env_step(c.env_state, space.mask_action(ll_action, extra["action_mask"]))
+
+        final_obs = state.info["final_obs"]
+        x_next = space.achieved(final_obs)
+        reward_ll = intrinsic_reward(
+            space,
+            setup.intrinsic,
+            options.subgoal_abs,
+            x,
+            x_next,
+            extra["subgoal_mask"],
+            setup.intrinsic_scale,
+        )
+        options, ended, reached = opts.advance(space, options, x_next, state.done, setup.option_len)
+        if setup.bootstrap_truncation:
+            no_reset = jnp.zeros_like(c.episode_start)
+            _, _, hl_final_value = setup.hl_model.apply(hl_params, hl_hidden, final_obs, no_reset)
+        else:
+            hl_final_value = jnp.zeros_like(hl_value)
+
+        transition = HRLTransition(
+            obs=obs,
+            ll_extra=extra,
+            episode_start=c.episode_start,
+            decision=decision,
+            hl_action=hl_action,
+            hl_log_prob=hl_dist.log_prob(hl_action),
+            hl_value=hl_value,
+            hl_final_value=hl_final_value,
+            ll_action=ll_action,
+            ll_log_prob=ll_dist.log_prob(ll_action),
+            ll_value=ll_value,
+            ll_reward=reward_ll,
+            option_end=ended,
+            reached=reached,
+            selector=options.selector,
+            option_length=options.length,
+            reward=state.reward,
+            terminated=state.terminated,
+            truncated=state.truncated,
+            metrics=state.metrics,
+        )
+        new_carry = HRLCarry(state, ll_hidden, hl_hidden, state.done, options, key)
+        return new_carry, transition
+
+    return jax.lax.scan(step, carry, None, length=num_steps)
+
+
+def unroll_hl(
+    model: ActorCritic,
+    params: Any,
+    hidden: jax.Array,
+    obs: dict[str, jax.Array],
+    episode_start: jax.Array,
+    decision: jax.Array,
+) -> tuple[Any, jax.Array]:
+    """Replays the HL as it ran: its state moves only at decisions.  Leaves `[T, N, ...]`."""
+
+    def step(h, inputs):
+        o, start_, dec = inputs
+        h_new, dist, value = model.apply(params, h, o, start_)
+        return jnp.where(dec[:, None], h_new, h), (dist, value)
+
+    _, (dist, value) = jax.lax.scan(step, hidden, (obs, episode_start, decision))
+    return dist, value
