@@ -89,8 +89,12 @@ def reward(s: ToyState, action: jax.Array) -> jax.Array:
 
 
 def _norm_pos(x: jax.Array) -> jax.Array:
-    """Grid coordinate in [0, 10] → [−1, 1]."""
-    return x.astype(jnp.float32) / 5.0 - 1.0
+    """Grid coordinate in [0, 10] → [−1, 1].
+
+    Subtracting the midpoint in integers first leaves one correctly rounded division, the same
+    with and without jit; x / 5 − 1 rounds twice, and XLA fuses it differently under jit.
+    """
+    return (x - 5).astype(jnp.float32) / 5.0
 
 
 def _flag(x: jax.Array) -> jax.Array:
