@@ -15,17 +15,15 @@ _ROOM_COLS = layout.WALL_COL - 1  # 4 columns per room
 def make_state(
     row, col, orientation, target_row, target_col, door=layout.DOOR_CLOSED, step_count=0
 ) -> ToyState:
-    """The dynamics state for a given start; accepts ints or (batched) int arrays."""
-    as_i32 = lambda x: jnp.asarray(x, jnp.int32)
-    return ToyState(
-        row=as_i32(row),
-        col=as_i32(col),
-        orientation=as_i32(orientation),
-        door=as_i32(door),
-        target_row=as_i32(target_row),
-        target_col=as_i32(target_col),
-        step_count=as_i32(step_count),
-    )
+    """The dynamics state for a given start; accepts ints or (batched) int arrays.
+
+    Every field is broadcast to the common batch shape (e.g. the default door of a batch of
+    starts), so the result can be vmapped over.
+    """
+    fields = (row, col, orientation, door, target_row, target_col, step_count)
+    shape = np.broadcast_shapes(*(np.shape(x) for x in fields))
+    as_i32 = lambda x: jnp.broadcast_to(jnp.asarray(x, jnp.int32), shape)
+    return ToyState(*(as_i32(x) for x in fields))
 
 
 def start_from_index(index: jax.Array) -> ToyState:
@@ -53,9 +51,23 @@ def all_starts() -> ToyState:
     return start_from_index(jnp.arange(layout.NUM_STARTS, dtype=jnp.int32))
 
 
+def uniform_index(bits: jax.Array, n: int) -> jax.Array:
+    """⌊bits · n / 2³²⌋ for uint32 `bits` and n ≤ 2¹⁶, without 64-bit arithmetic.
+
+    Each index in [0, n) is hit by ⌊2³²/n⌋ or ⌈2³²/n⌉ of the 2³² inputs (a relative bias below
+    n/2³², 1.2e-6 for the 5184 starts); one random word and no division, unlike `randint`, which
+    cost a third of the auto-reset toy env's step.
+    """
+    if not 0 < n <= 1 << 16:
+        raise ValueError(f"n: expected an integer in [1, 65536], got {n}")
+    bits = jnp.asarray(bits, jnp.uint32)
+    high, low = bits >> 16, bits & 0xFFFF
+    return ((high * n + ((low * n) >> 16)) >> 16).astype(jnp.int32)
+
+
 def sample_start(key: jax.Array) -> ToyState:
-    """A uniformly random reset configuration (each of the 5184 equally likely)."""
-    return start_from_index(jax.random.randint(key, (), 0, layout.NUM_STARTS, dtype=jnp.int32))
+    """A uniformly random reset configuration (each of the 5184 equally likely up to 1.2e-6)."""
+    return start_from_index(uniform_index(jax.random.bits(key, (), jnp.uint32), layout.NUM_STARTS))
 
 
 def start_table() -> np.ndarray:
