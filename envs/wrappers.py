@@ -23,8 +23,12 @@ class AutoReset(Wrapper):
 
     After a done step the returned state holds the new episode's `env_state` and `obs`, while
     `reward`, `terminated`, `truncated` and `metrics` still describe the step that ended the
-    episode, and `info["final_obs"]` holds its (pre-reset) observation. The reset key is split
-    from `info["key"]`, which every env's `reset` must store.
+    episode, and `info["final_obs"]` holds its (pre-reset) observation.
+
+    Every step resets from `info["key"]` (under vmap both branches are computed anyway) and
+    carries on with the key that reset stores, so every env's `reset` must store in `info["key"]`
+    a key split from its input, never the input itself. The key chain thus advances by the
+    reset's one split per step; a second split here would cost a fifth of the toy env's step.
     """
 
     def reset(self, key: jax.Array) -> State:
@@ -35,12 +39,13 @@ class AutoReset(Wrapper):
     def step(self, state: State, action: jax.Array) -> State:
         inner = state.replace(info={k: v for k, v in state.info.items() if k != "final_obs"})
         stepped = self.env.step(inner, action)
-        key, reset_key = jax.random.split(stepped.info["key"])
-        fresh = self.env.reset(reset_key)
+        fresh = self.env.reset(stepped.info["key"])
+        if fresh.info["key"] is stepped.info["key"]:
+            raise ValueError('info["key"]: reset must store a key split from its input, not it')
         done = stepped.done
         env_state = _select(done, fresh.env_state, stepped.env_state)
         obs = _select(done, fresh.obs, stepped.obs)
-        info = dict(stepped.info, key=key, final_obs=stepped.obs)
+        info = dict(stepped.info, key=fresh.info["key"], final_obs=stepped.obs)
         return stepped.replace(env_state=env_state, obs=obs, info=info)
 
 
