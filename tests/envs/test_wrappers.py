@@ -1,0 +1,106 @@
+"""AutoReset's final observation and key chain, and EpisodeStats' metrics, by hand computation."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from hrl4in_jax.envs import AutoReset, EpisodeStats, State
+from hrl4in_jax.envs.toy import ToyEnv, make_state
+from hrl4in_jax.envs.toy.rules import sensor
+
+FORWARD, TURN_LEFT, NOOP = (3, 0), (1, 0), (0, 0)
+
+
+def _at(env, row, col, o, target_row, target_col, key=0) -> State:
+    """An EpisodeStats(AutoReset) state placed at a given start (reset, then the pose swapped)."""
+    state = env.reset(jax.random.key(key))
+    start = make_state(row, col, o, target_row, target_col)
+    return state.replace(env_state=start, obs=env.unwrapped.observe(start))
+
+
+def _run(env, state, actions):
+    step = jax.jit(env.step)
+    out = []
+    for a in actions:
+        state = step(state, jnp.asarray(a, jnp.int32))
+        out.append(state)
+    return out
+
+
+def test_done_step_keeps_final_obs_and_resets_from_the_key():
+    env = AutoReset(ToyEnv())
+    state = _at(env, 5, 7, 2, 5, 6, key=5)  # one forward from the target
+    key = state.info["key"]
+    done = jax.jit(env.step)(state, jnp.asarray(FORWARD))
+    assert bool(done.terminated) and not bool(done.truncated)
+    assert float(done.reward) == pytest.approx(10 - 0.001)
+    np.testing.assert_allclose(
+        done.info["final_obs"]["sensor"], [0, 0.2, -0.9999968, -1], atol=1e-6
+    )
+    fresh = ToyEnv().reset(key)  # the reset consumes the pre-step key
+    np.testing.assert_array_equal(done.obs["sensor"], fresh.obs["sensor"])
+    assert jax.tree.map(int, done.env_state) == jax.tree.map(int, fresh.env_state)
+    np.testing.assert_array_equal(
+        jax.random.key_data(done.info["key"]), jax.random.key_data(fresh.info["key"])
+    )
+
+
+def test_not_done_step_keeps_the_env_state_and_advances_the_key():
+    env = AutoReset(ToyEnv())
+    state = _at(env, 3, 2, 0, 5, 6)
+    out = jax.jit(env.step)(state, jnp.asarray(FORWARD))
+    assert (int(out.env_state.row), int(out.env_state.col)) == (3, 3)
+    np.testing.assert_array_equal(out.obs["sensor"], out.info["final_obs"]["sensor"])
+    np.testing.assert_array_equal(out.obs["sensor"], sensor(out.env_state))
+    assert not np.array_equal(
+        jax.random.key_data(out.info["key"]), jax.random.key_data(state.info["key"])
+    )
+
+
+def test_auto_reset_rejects_a_reset_that_stores_its_input_key():
+    class ReusesKey(ToyEnv):
+        def reset(self, key):
+            return super().reset(key).replace(info={"key": key})
+
+    env = AutoReset(ReusesKey())
+    state = env.reset(jax.random.key(0))
+    with pytest.raises(ValueError, match=r'info\["key"\]: reset must store a key split'):
+        env.step(state, jnp.asarray(NOOP))
+
+
+def test_episode_stats_of_a_success_by_hand():
+    """(3, 3) facing east, target (3, 6) behind the closed door: a hand-written 13-step path."""
+    env = EpisodeStats(AutoReset(ToyEnv()))
+    path = [(3, 0), (2, 0), (3, 0), (3, 0)]  # to (5, 4), facing south
+    path += [(1, 1), (0, 1), (0, 1), (0, 1)]  # turn to the door while sliding, open it
+    path += [(3, 0), (3, 0), (1, 0), (3, 0), (3, 0)]  # through the door, north to (3, 6)
+    states = _run(env, _at(env, 3, 3, 0, 3, 6), path)
+    energy = sum((b != 0) + (a != 0) for b, a in path)
+    assert energy == 14
+    last = states[-1]
+    assert [bool(s.metrics["episode_done"]) for s in states] == [False] * 12 + [True]
+    assert bool(last.metrics["episode_success"]) and bool(last.terminated)
+    assert int(last.metrics["episode_length"]) == 13
+    assert float(last.metrics["episode_return"]) == pytest.approx(10 - 0.001 * energy, abs=1e-5)
+    assert float(last.info["running_return"]) == 0 and int(last.info["running_length"]) == 0
+    before = states[-2]
+    assert int(before.info["running_length"]) == 12
+    assert float(before.info["running_return"]) == pytest.approx(-0.001 * (energy - 1), abs=1e-6)
+
+
+def test_episode_stats_of_time_limits_by_hand():
+    """max_steps 4: turning in place 4 steps ends in truncation, twice in a row."""
+    env = EpisodeStats(AutoReset(ToyEnv(max_steps=4)))
+    states = _run(env, _at(env, 2, 2, 0, 8, 8), [TURN_LEFT] * 4 + [NOOP] * 4)
+    done = [bool(s.metrics["episode_done"]) for s in states]
+    assert done == [False, False, False, True] * 2
+    first, second = states[3], states[7]
+    assert bool(first.truncated) and not bool(first.terminated)
+    assert not bool(first.metrics["episode_success"])
+    assert int(first.metrics["episode_length"]) == 4
+    assert float(first.metrics["episode_return"]) == pytest.approx(-0.004, abs=1e-6)
+    assert float(states[5].metrics["episode_return"]) == pytest.approx(-0.004, abs=1e-6)
+    assert int(second.metrics["episode_length"]) == 4
+    assert float(second.metrics["episode_return"]) == 0.0
+    assert int(second.env_state.step_count) == 0 and int(states[6].env_state.step_count) == 3
