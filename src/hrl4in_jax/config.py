@@ -24,6 +24,8 @@ class EnvConfig:
     """Toy: add the paper's 11×11×4 map observation (fed to a conv encoder)."""
     timeout_terminal: bool = False
     """Treat the time limit as terminal (the authors' code) instead of bootstrapping on it."""
+    start_radius: int = 0
+    """Toy, reduced task: start 1 … r cells from the target, in its room (0: the paper's starts)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,6 +36,12 @@ class NetworkConfig:
     gru_size: int = 512
     conv_features: tuple[int, int, int] = (32, 64, 32)
     """Channels of the 3 convs of the spatial encoder (toy global map, door depth)."""
+    conv_kernels: tuple[int, int, int] = (3, 3, 3)
+    conv_strides: tuple[int, int, int] = (1, 1, 1)
+    action_std_init: float = 0.33
+    """Gaussian (continuous) action heads: initial std."""
+    action_std_min: float = 0.1
+    """Gaussian (continuous) action heads: the std floor."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -88,10 +96,22 @@ class TrainConfig:
         _check_choice("algo", self.algo, ALGOS)
         _check_choice("env.name", self.env.name, ENV_NAMES)
         _check_positive_int("env.max_steps", self.env.max_steps)
+        if not isinstance(self.env.start_radius, int) or self.env.start_radius < 0:
+            raise ValueError(
+                f"env.start_radius: expected a non-negative integer, got {self.env.start_radius!r}"
+            )
+        if self.env.start_radius and self.env.name != "toy":
+            raise ValueError(
+                "env.start_radius: expected 0 unless env.name is 'toy', "
+                f"got {self.env.start_radius} with env.name={self.env.name!r}"
+            )
         _check_positive_int("network.hidden_size", self.network.hidden_size)
         _check_positive_int("network.gru_size", self.network.gru_size)
-        for i, c in enumerate(self.network.conv_features):
-            _check_positive_int(f"network.conv_features[{i}]", c)
+        for name in ("conv_features", "conv_kernels", "conv_strides"):
+            for i, c in enumerate(getattr(self.network, name)):
+                _check_positive_int(f"network.{name}[{i}]", c)
+        _check_positive_float("network.action_std_init", self.network.action_std_init)
+        _check_positive_float("network.action_std_min", self.network.action_std_min)
         validate_ppo("ppo", self.ppo, self.num_envs)
         for name in ("num_envs", "num_steps", "num_seeds", "chunk_updates"):
             _check_positive_int(name, getattr(self, name))

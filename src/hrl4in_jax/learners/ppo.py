@@ -1,0 +1,186 @@
+"""Flat recurrent PPO: one update = rollout scan → GAE → epochs × minibatches, all on device.
+
+`make_train(config)` gives the run layer a `Learner(init, update)` of one seed; everything an
+update needs to continue exactly lives in `PPOTrainState`. `train(config, key)` runs a whole
+training as one jitted program (for tests and quick experiments).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from hrl4in_jax.config import TrainConfig
+from hrl4in_jax.envs.core import State
+from hrl4in_jax.learners.api import Learner, Metrics, run_updates
+from hrl4in_jax.learners.env_factory import make_env, make_network
+from hrl4in_jax.nn.actor_critic import unroll
+from hrl4in_jax.rl.gae import gae
+from hrl4in_jax.rl.ppo_loss import ppo_objective
+from hrl4in_jax.rl.ppo_update import make_optimizer, ppo_epochs
+from hrl4in_jax.rl.rollout import RolloutCarry, Transition, collect
+
+
+@struct.dataclass
+class PPOTrainState:
+    """Everything one seed's run needs to continue exactly (a checkpointable pytree)."""
+
+    params: Any
+    opt_state: Any
+    env_state: State  # batched over num_envs
+    hidden: jax.Array  # [N, G] GRU state at the start of the next rollout
+    reset: jax.Array  # [N] bool, the next observation starts an episode
+    key: jax.Array  # raw uint32 PRNG key
+    update: jax.Array  # int32, updates done so far
+
+
+def episode_metrics(metrics: dict[str, jax.Array]) -> Metrics:
+    """Count and means of the episodes that finished in a rollout (0 where none did)."""
+    done = metrics["episode_done"].astype(jnp.float32)  # [T, N]
+    count = jnp.sum(done)
+    mean = lambda x: jnp.sum(x.astype(jnp.float32) * done) / jnp.maximum(count, 1.0)
+    return {
+        "episodes": count,
+        "episode_return": mean(metrics["episode_return"]),
+        "episode_length": mean(metrics["episode_length"]),
+        "success": mean(metrics["episode_success"]),
+    }
+
+
+def _all_finite(tree: Any) -> jax.Array:
+    return jnp.all(jnp.stack([jnp.all(jnp.isfinite(x)) for x in jax.tree.leaves(tree)]))
+
+
+def linear_decay(value: float, update: jax.Array, num_updates: int, anneal: bool) -> jax.Array:
+    """`value·(1 − update/num_updates)` when annealing (the authors' schedule), else `value`."""
+    if not anneal:
+        return jnp.float32(value)
+    return jnp.float32(value) * (1.0 - update.astype(jnp.float32) / num_updates)
+
+
+def make_train(config: TrainConfig) -> Learner:
+    """The flat PPO learner for `config` (validated first; raises ValueError on bad fields)."""
+    config.validate()
+    ppo = config.ppo
+    env = make_env(config.env)
+    model = make_network(env.action_spec, config.network)
+    optimizer = make_optimizer(ppo.max_grad_norm)
+    num_envs, num_steps, num_updates = config.num_envs, config.num_steps, config.num_updates
+    bootstrap = not config.env.timeout_terminal
+
+    def init(key: jax.Array) -> PPOTrainState:
+        key, env_key, param_key = jax.random.split(key, 3)
+        env_state = jax.vmap(env.reset)(jax.random.split(env_key, num_envs))
+        hidden = model.initial_hidden(num_envs)
+        reset = jnp.ones((num_envs,), bool)
+        params = model.init(param_key, hidden, env_state.obs, reset)
+        return PPOTrainState(
+            params=params,
+            opt_state=optimizer.init(params),
+            env_state=env_state,
+            hidden=hidden,
+            reset=reset,
+            key=key,
+            update=jnp.int32(0),
+        )
+
+    def update(ts: PPOTrainState) -> tuple[PPOTrainState, Metrics]:
+        key, rollout_key, sgd_key = jax.random.split(ts.key, 3)
+        carry = RolloutCarry(ts.env_state, ts.hidden, ts.reset, rollout_key)
+        carry, traj = collect(
+            env, model, ts.params, carry, num_steps, bootstrap_truncation=bootstrap
+        )
+        _, _, last_value = model.apply(ts.params, carry.hidden, carry.env_state.obs, carry.reset)
+        advantages, returns = gae(
+            traj.reward,
+            traj.value,
+            traj.terminated,
+            traj.truncated,
+            traj.final_value if bootstrap else None,
+            last_value,
+            gamma=ppo.gamma,
+            lam=ppo.gae_lambda,
+            timeout_terminal=not bootstrap,
+        )
+        batch = (traj, advantages, returns)
+        lr = linear_decay(ppo.lr, ts.update, num_updates, ppo.anneal_lr)
+        clip_eps = linear_decay(ppo.clip_eps, ts.update, num_updates, ppo.anneal_clip)
+
+        def loss_fn(params, hidden0, mb):
+            seq, adv, ret = mb  # leaves [T, B, ...]
+            _, dist, value = unroll(model, params, hidden0, seq.obs, seq.reset)
+            return ppo_objective(
+                dist.log_prob(seq.action),
+                seq.log_prob,
+                adv,
+                value,
+                seq.value,
+                ret,
+                dist.entropy(),
+                clip_eps=clip_eps,
+                vf_coef=ppo.vf_coef,
+                ent_coef=ppo.ent_coef,
+            )
+
+        params, opt_state, sgd = ppo_epochs(
+            sgd_key,
+            ts.params,
+            ts.opt_state,
+            optimizer,
+            loss_fn,
+            ts.hidden,
+            batch,
+            lr=lr,
+            num_epochs=ppo.update_epochs,
+            num_minibatches=ppo.num_minibatches,
+        )
+        new_ts = PPOTrainState(
+            params=params,
+            opt_state=opt_state,
+            env_state=carry.env_state,
+            hidden=carry.hidden,
+            reset=carry.reset,
+            key=key,
+            update=ts.update + 1,
+        )
+        return new_ts, _update_metrics(new_ts, traj, sgd, lr, clip_eps, num_envs * num_steps)
+
+    return Learner(init=init, update=update)
+
+
+def _update_metrics(
+    ts: PPOTrainState,
+    traj: Transition,
+    sgd: dict[str, jax.Array],
+    lr: jax.Array,
+    clip_eps: jax.Array,
+    steps_per_update: int,
+) -> Metrics:
+    """The flat dict of scalars the run layer logs for one update."""
+    metrics = {k: jnp.mean(v) for k, v in sgd.items() if k != "ratio_max_dev"}
+    metrics["ratio_max_dev"] = jnp.max(sgd["ratio_max_dev"])
+    metrics["ratio_dev_first"] = sgd["ratio_max_dev"][0, 0]  # 0: replay matches the rollout
+    finite = _all_finite(sgd) & _all_finite(ts.params)
+    metrics.update(
+        episode_metrics(traj.metrics),
+        env_steps=ts.update * steps_per_update,
+        update=ts.update,
+        lr=lr,
+        clip_eps=clip_eps,
+        nonfinite=jnp.logical_not(finite).astype(jnp.int32),
+    )
+    return metrics
+
+
+def train(config: TrainConfig, key: jax.Array) -> tuple[PPOTrainState, Metrics]:
+    """The whole run of one seed as one jitted program; metrics leaves are `[num_updates]`."""
+    learner = make_train(config)
+
+    @jax.jit
+    def run(k):
+        return run_updates(learner, learner.init(k), config.num_updates)
+
+    return run(key)

@@ -1,0 +1,87 @@
+"""The env factory, the nearby-start reduced toy task, and the config fields they add."""
+
+import dataclasses
+
+import jax
+import numpy as np
+import pytest
+
+from hrl4in_jax.config import EnvConfig, NetworkConfig, TrainConfig
+from hrl4in_jax.envs import AutoReset, Box, EpisodeStats, MultiDiscrete
+from hrl4in_jax.envs.toy import ToyEnv
+from hrl4in_jax.envs.toy.nearby import NearbyToyEnv, nearby_start_table
+from hrl4in_jax.learners.env_factory import action_head, make_env
+from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead
+
+
+def test_make_env_wraps_the_toy_env_for_learners():
+    env = make_env(EnvConfig(max_steps=7, global_map=True))
+    assert isinstance(env, EpisodeStats) and isinstance(env.env, AutoReset)
+    assert type(env.unwrapped) is ToyEnv and env.max_steps == 7 and env.global_map
+    assert type(make_env(EnvConfig(start_radius=2)).unwrapped) is NearbyToyEnv
+
+
+def test_unbuilt_env_is_a_one_line_error():
+    with pytest.raises(ValueError, match=r"env.name: expected one of toy \(built so far\)"):
+        make_env(EnvConfig(name="door"))
+
+
+def test_nearby_start_table_is_every_close_pair_in_the_right_room():
+    table = nearby_start_table(2)
+    dist = np.abs(table[:, 0] - table[:, 3]) + np.abs(table[:, 1] - table[:, 4])
+    assert dist.min() == 1 and dist.max() == 2
+    assert np.all(table[:, [1, 4]] >= 6) and np.all(table[:, [1, 4]] <= 9)
+    # 9×4 room: horizontal/vertical neighbour pairs at distance 1 and 2 (plus diagonals), 4 headings
+    pairs = {(r, c, tr, tc) for r, c, _, tr, tc in table}
+    want = sum(
+        1
+        for r in range(1, 10)
+        for c in range(6, 10)
+        for tr in range(1, 10)
+        for tc in range(6, 10)
+        if 1 <= abs(r - tr) + abs(c - tc) <= 2
+    )
+    assert len(pairs) == want and len(table) == 4 * want
+
+
+def test_nearby_env_resets_within_the_radius():
+    env = NearbyToyEnv(start_radius=3, max_steps=12)
+    states = jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), 256))
+    s = states.env_state
+    dist = np.abs(np.asarray(s.row - s.target_row)) + np.abs(np.asarray(s.col - s.target_col))
+    assert dist.min() >= 1 and dist.max() <= 3
+    assert len(set(np.asarray(s.orientation).tolist())) == 4
+    with pytest.raises(ValueError, match="start_radius: expected a positive integer"):
+        NearbyToyEnv(start_radius=0)
+
+
+def test_action_head_follows_the_action_spec():
+    cfg = NetworkConfig(action_std_init=0.5, action_std_min=0.2)
+    assert action_head(MultiDiscrete((4, 3)), cfg) == MultiDiscreteHead((4, 3))
+    head = action_head(Box((2,), np.float32, np.array([-1.0, 0.0]), np.array([1.0, 4.0])), cfg)
+    assert isinstance(head, GaussianHead)
+    assert head.mid == (0.0, 2.0) and head.half_range == (1.0, 2.0)
+    assert head.init_std == 0.5 and head.min_std == 0.2
+
+
+@pytest.mark.parametrize(
+    ("section", "field", "value", "message"),
+    [
+        ("env", "start_radius", -1, "env.start_radius: expected a non-negative integer"),
+        ("network", "conv_kernels", (3, 0, 3), r"network.conv_kernels\[1\]: expected a positive"),
+        ("network", "conv_strides", (1, 1, -2), r"network.conv_strides\[2\]: expected a positive"),
+        ("network", "action_std_init", 0.0, "network.action_std_init: expected a finite number"),
+        ("network", "action_std_min", -0.1, "network.action_std_min: expected a finite number"),
+    ],
+)
+def test_added_config_fields_are_validated(section, field, value, message):
+    config = TrainConfig()
+    sub = dataclasses.replace(getattr(config, section), **{field: value})
+    with pytest.raises(ValueError, match=message):
+        dataclasses.replace(config, **{section: sub}).validate()
+
+
+def test_start_radius_is_toy_only():
+    config = TrainConfig(env=EnvConfig(name="door", start_radius=2))
+    with pytest.raises(ValueError, match="env.start_radius: expected 0 unless env.name is 'toy'"):
+        config.validate()
