@@ -6,8 +6,8 @@ It is the independent reference the jax env is compared with step by step.
 from __future__ import annotations
 
 import dataclasses
+import heapq
 import math
-from collections import deque
 
 import numpy as np
 
@@ -129,22 +129,30 @@ def global_map(s: ModelState) -> np.ndarray:
     return m
 
 
-def optimal_lengths_bfs(start: ModelState) -> int:
-    """Fewest steps to the target by a forward BFS over (row, col, o, door)."""
+def fastest_then_cheapest(start: ModelState) -> tuple[int, int]:
+    """(steps, energy) of the fewest-steps path to the target, least energy among those.
+
+    Dijkstra over (row, col, o, door) with lexicographic costs (steps, energy).
+    """
+    goal = (-1, -1, -1, -1)
     first = (start.row, start.col, start.o, start.door)
-    seen = {first}
-    queue = deque([(first, 0)])
-    while queue:
-        (r, c, o, d), dist = queue.popleft()
+    best = {first: (0, 0)}
+    heap = [((0, 0), first)]
+    while heap:
+        cost, node = heapq.heappop(heap)
+        if node == goal:
+            return cost
+        if best[node] < cost:
+            continue
         for base in range(4):
             for arm in range(3):
-                s = ModelState(r, c, o, d, start.target_row, start.target_col)
-                if step(s, base, arm).terminated:
-                    return dist + 1
-                key = (s.row, s.col, s.o, s.door)
-                if key not in seen:
-                    seen.add(key)
-                    queue.append((key, dist + 1))
+                s = ModelState(*node, start.target_row, start.target_col)
+                out = step(s, base, arm)
+                nxt = goal if out.terminated else (s.row, s.col, s.o, s.door)
+                new = (cost[0] + 1, cost[1] + out.energy)
+                if nxt not in best or new < best[nxt]:
+                    best[nxt] = new
+                    heapq.heappush(heap, (new, nxt))
     raise ValueError(f"target ({start.target_row}, {start.target_col}) unreachable")
 
 
