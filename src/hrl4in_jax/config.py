@@ -64,6 +64,54 @@ class PPOConfig:
     """Minibatches per epoch, each a set of whole env sequences; must divide num_envs."""
 
 
+INTRINSIC_FORMS = ("paper", "original")
+HL_RETURNS = ("original", "smdp")
+
+
+@dataclasses.dataclass(frozen=True)
+class HRLConfig:
+    """HRL4IN's two levels: the HL's own PPO and the option mechanics (used when algo=hrl4in).
+
+    The LL uses the top-level `ppo` section; both levels use `network`.
+    """
+
+    hl: PPOConfig = PPOConfig(lr=1e-5, gamma=0.999, clip_eps=0.1, ent_coef=0.03)
+    option_len: int = 4
+    """T: the most LL steps an option lasts (toy 4, door 50)."""
+    intrinsic: Literal["paper", "original"] = "original"
+    """LL reward: 'paper' scale·ΔL2 to the subgoal, or 'original' (the env's potential)."""
+    intrinsic_scale: float = 30.0
+    """The 'paper' intrinsic reward's scale."""
+    hl_return: Literal["original", "smdp"] = "original"
+    """HL discount per option: γ once ('original') or γ^k for k steps ('smdp')."""
+    hl_freeze_updates: int = 0
+    """The HL acts but neither its params nor its optimizer state change for this many updates."""
+    use_selector: bool = True
+    """False: the ablation without embodiment selector (always base+arm)."""
+    subgoal_init_std: tuple[float, ...] = (0.1, 0.1, 0.25, 0.25)
+    subgoal_min_std: tuple[float, ...] = (0.1, 0.1, 0.25, 0.25)
+
+    def validate(self, num_envs: int) -> None:
+        validate_ppo("hrl.hl", self.hl, num_envs)
+        _check_positive_int("hrl.option_len", self.option_len)
+        _check_choice("hrl.intrinsic", self.intrinsic, INTRINSIC_FORMS)
+        _check_positive_float("hrl.intrinsic_scale", self.intrinsic_scale)
+        _check_choice("hrl.hl_return", self.hl_return, HL_RETURNS)
+        if not isinstance(self.hl_freeze_updates, int) or self.hl_freeze_updates < 0:
+            raise ValueError(
+                f"hrl.hl_freeze_updates: expected a non-negative integer, "
+                f"got {self.hl_freeze_updates!r}"
+            )
+        for name in ("subgoal_init_std", "subgoal_min_std"):
+            for i, v in enumerate(getattr(self, name)):
+                _check_positive_float(f"hrl.{name}[{i}]", v)
+        if len(self.subgoal_init_std) != len(self.subgoal_min_std):
+            raise ValueError(
+                f"hrl.subgoal_min_std: expected {len(self.subgoal_init_std)} values like "
+                f"hrl.subgoal_init_std, got {len(self.subgoal_min_std)}"
+            )
+
+
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
     """One training run: env, learner, budget, seeds, and the run folder's cadence."""
@@ -72,6 +120,8 @@ class TrainConfig:
     env: EnvConfig = EnvConfig()
     network: NetworkConfig = NetworkConfig()
     ppo: PPOConfig = PPOConfig()
+    """Flat PPO, or HRL4IN's low level."""
+    hrl: HRLConfig = HRLConfig()
     num_envs: int = 64
     num_steps: int = 256
     """Rollout length per update, per env."""
@@ -113,6 +163,8 @@ class TrainConfig:
         _check_positive_float("network.action_std_init", self.network.action_std_init)
         _check_positive_float("network.action_std_min", self.network.action_std_min)
         validate_ppo("ppo", self.ppo, self.num_envs)
+        if self.algo == "hrl4in":
+            self.hrl.validate(self.num_envs)
         for name in ("num_envs", "num_steps", "num_seeds", "chunk_updates"):
             _check_positive_int(name, getattr(self, name))
         if self.seed < 0:

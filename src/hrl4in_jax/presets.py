@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from hrl4in_jax.config import NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.config import HRLConfig, NetworkConfig, PPOConfig, TrainConfig
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,6 +44,53 @@ PRESETS: dict[str, Preset] = {
                 ent_coef=0.01,
                 update_epochs=4,
                 num_minibatches=8,
+            ),
+            num_envs=32,
+            num_steps=256,
+            total_env_steps=20_000_000,
+            chunk_updates=20,
+        ),
+    ),
+    # The authors' released toy script (train_hrl_toy_env.py + run_train_toy_env.sh), with its
+    # 32 envs × 1024 steps reshaped to 256 envs × 128 steps: the same 32768 samples and 32
+    # minibatches (of 8 whole env sequences) per update, 8× fewer sequential rollout steps.
+    "toy-hrl4in": Preset(
+        "HRL4IN on the toy env, the authors' released toy settings (GRU 512, 256 envs × 128)",
+        TrainConfig(
+            algo="hrl4in",
+            network=NetworkConfig(hidden_size=256, gru_size=512),
+            ppo=PPOConfig(
+                lr=1e-3, clip_eps=0.1, anneal_clip=True, ent_coef=0.03, num_minibatches=32
+            ),
+            hrl=HRLConfig(
+                hl=PPOConfig(lr=1e-5, gamma=0.999, clip_eps=0.1, ent_coef=0.03, num_minibatches=32),
+                option_len=4,
+                intrinsic="original",
+            ),
+            num_envs=256,
+            num_steps=128,
+            total_env_steps=20_000_000,
+            chunk_updates=10,
+        ),
+    ),
+    # The paper's table: LL/HL lr 1e-4/1e-5, HL frozen for 500 updates, γ 0.99 at both levels,
+    # clip 0.2, entropy 0.01, 4 epochs × 8 minibatches, 256 rollout steps, 30·ΔL2 intrinsic
+    # reward and subgoal std init [0.2, 0.2, 0.5, 0.5]. The env count is not given; 32 as in the
+    # authors' script.
+    "toy-hrl4in-paper": Preset(
+        "HRL4IN on the toy env with the paper table's hyperparameters (GRU 512, 32 envs × 256)",
+        TrainConfig(
+            algo="hrl4in",
+            network=NetworkConfig(hidden_size=256, gru_size=512),
+            ppo=PPOConfig(lr=1e-4, clip_eps=0.2, anneal_clip=True, ent_coef=0.01),
+            hrl=HRLConfig(
+                hl=PPOConfig(lr=1e-5, gamma=0.99, clip_eps=0.2, ent_coef=0.01),
+                option_len=4,
+                intrinsic="paper",
+                intrinsic_scale=30.0,
+                hl_freeze_updates=500,
+                subgoal_init_std=(0.2, 0.2, 0.5, 0.5),
+                subgoal_min_std=(0.1, 0.1, 0.25, 0.25),
             ),
             num_envs=32,
             num_steps=256,

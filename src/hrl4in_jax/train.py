@@ -28,7 +28,7 @@ from hrl4in_jax.run.run_folder import RunFolder, check_resumable
 
 PresetName = Literal[tuple(PRESETS)]  # type: ignore[valid-type]
 
-LEARNERS = {"ppo": "hrl4in_jax.learners.ppo"}
+LEARNERS = {"ppo": "hrl4in_jax.learners.ppo", "hrl4in": "hrl4in_jax.learners.hrl4in"}
 """Module of each algo's `make_train(config) -> Learner`, imported on use."""
 
 

@@ -1,0 +1,319 @@
+"""HRL4IN: a high level that sets relative subgoals and an embodiment selector, a masked low
+level rewarded intrinsically, both recurrent PPO learners, in one compiled update.
+
+One update = the two-level rollout scan → LL GAE (option ends terminal) and HL GAE over decision
+steps → PPO epochs for each level. Flat PPO's pieces (networks, loss, epochs, GAE) are reused.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+from hrl4in_jax.config import NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.envs.core import SubgoalSpace
+from hrl4in_jax.learners.api import Learner, Metrics
+from hrl4in_jax.learners.env_factory import make_env, make_network
+from hrl4in_jax.learners.ppo import _all_finite as all_finite
+from hrl4in_jax.learners.ppo import episode_metrics, linear_decay
+from hrl4in_jax.nn.actor_critic import ActorCritic, unroll
+from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead, ProductHead
+from hrl4in_jax.rl import options as opts
+from hrl4in_jax.rl.gae import gae
+from hrl4in_jax.rl.hrl_rollout import (
+    HRLCarry,
+    HRLSetup,
+    HRLTransition,
+    collect_hrl,
+    ll_observation,
+    unroll_hl,
+)
+from hrl4in_jax.rl.option_gae import option_gae
+from hrl4in_jax.rl.ppo_loss import ppo_objective
+from hrl4in_jax.rl.ppo_update import make_optimizer, ppo_epochs
+
+
+@struct.dataclass
+class HRLTrainState:
+    """Everything one seed's HRL4IN run needs to continue exactly (a checkpointable pytree)."""
+
+    hl_params: Any
+    hl_opt_state: Any
+    ll_params: Any
+    ll_opt_state: Any
+    carry: HRLCarry
+    update: jax.Array  # int32, updates done so far
+
+
+def make_hl_network(space: SubgoalSpace, config: TrainConfig) -> ActorCritic:
+    """The HL actor-critic: a bounded Gaussian relative subgoal (+ the selector categorical)."""
+    hrl, net = config.hrl, config.network
+    subgoal = GaussianHead(
+        dim=space.dim,
+        mid=0.0,
+        half_range=space.half_range,
+        init_std=tuple(hrl.subgoal_init_std),
+        min_std=tuple(hrl.subgoal_min_std),
+    )
+    heads = (subgoal, MultiDiscreteHead((space.num_selectors,))) if hrl.use_selector else (subgoal,)
+    return _actor_critic(ProductHead(heads), net)
+
+
+def _actor_critic(head, net: NetworkConfig) -> ActorCritic:
+    return ActorCritic(
+        head=head,
+        hidden_size=net.hidden_size,
+        gru_size=net.gru_size,
+        conv_features=tuple(net.conv_features),
+        conv_kernels=tuple(net.conv_kernels),
+        conv_strides=tuple(net.conv_strides),
+    )
+
+
+def make_setup(config: TrainConfig) -> HRLSetup:
+    """The static pieces of the two-level rollout for `config`: env, subgoal space, networks."""
+    hrl = config.hrl
+    env = make_env(config.env)
+    space = env.unwrapped.subgoal_space
+    if len(hrl.subgoal_init_std) != space.dim:
+        raise ValueError(
+            f"hrl.subgoal_init_std: expected {space.dim} values for env {config.env.name!r}, "
+            f"got {len(hrl.subgoal_init_std)}"
+        )
+    return HRLSetup(
+        env=env,
+        space=space,
+        hl_model=make_hl_network(space, config),
+        ll_model=make_network(env.action_spec, config.network),
+        use_selector=hrl.use_selector,
+        option_len=hrl.option_len,
+        intrinsic=hrl.intrinsic,
+        intrinsic_scale=hrl.intrinsic_scale,
+        bootstrap_truncation=not config.env.timeout_terminal,
+    )
+
+
+def make_train(config: TrainConfig) -> Learner:
+    """The HRL4IN learner for `config` (validated first; raises ValueError on bad fields)."""
+    config.validate()
+    hrl = config.hrl
+    setup = make_setup(config)
+    env, space = setup.env, setup.space
+    ll_opt = make_optimizer(config.ppo.max_grad_norm)
+    hl_opt = make_optimizer(hrl.hl.max_grad_norm)
+    num_envs, num_steps, num_updates = config.num_envs, config.num_steps, config.num_updates
+
+    def init(key: jax.Array) -> HRLTrainState:
+        key, env_key, hl_key, ll_key, sample_key = jax.random.split(key, 5)
+        env_state = jax.vmap(env.reset)(jax.random.split(env_key, num_envs))
+        hidden = setup.ll_model.initial_hidden(num_envs)
+        start = jnp.ones((num_envs,), bool)
+        options = opts.no_options(num_envs, space.dim)
+        hl_params = setup.hl_model.init(hl_key, hidden, env_state.obs, start)
+        x = space.achieved(env_state.obs)
+        ll_obs = ll_observation(env_state.obs, opts.ll_inputs(space, options, x))
+        ll_params = setup.ll_model.init(ll_key, hidden, ll_obs, start)
+        carry = HRLCarry(env_state, hidden, hidden, start, options, sample_key)
+        return HRLTrainState(
+            hl_params=hl_params,
+            hl_opt_state=hl_opt.init(hl_params),
+            ll_params=ll_params,
+            ll_opt_state=ll_opt.init(ll_params),
+            carry=carry,
+            update=jnp.int32(0),
+        )
+
+    def update(ts: HRLTrainState) -> tuple[HRLTrainState, Metrics]:
+        key, hl_sgd_key, ll_sgd_key = jax.random.split(ts.carry.key, 3)
+        start = ts.carry.replace(key=key)
+        carry, traj = collect_hrl(setup, ts.hl_params, ts.ll_params, start, num_steps)
+        ll_params, ll_opt_state, ll_sgd = _update_ll(
+            setup, config, ts, start, carry, traj, ll_sgd_key
+        )
+        hl_params, hl_opt_state, hl_sgd = _update_hl(
+            setup, config, ts, start, carry, traj, hl_sgd_key
+        )
+        frozen = ts.update < hrl.hl_freeze_updates
+        keep = lambda old, new: jax.tree.map(lambda o, n: jnp.where(frozen, o, n), old, new)
+        new_ts = HRLTrainState(
+            hl_params=keep(ts.hl_params, hl_params),
+            hl_opt_state=keep(ts.hl_opt_state, hl_opt_state),
+            ll_params=ll_params,
+            ll_opt_state=ll_opt_state,
+            carry=carry,
+            update=ts.update + 1,
+        )
+        metrics = _metrics(space, new_ts, traj, ll_sgd, hl_sgd, num_envs * num_steps)
+        metrics["hl_frozen"] = frozen.astype(jnp.int32)
+        return new_ts, metrics
+
+    def _update_ll(setup, config, ts, start, carry, traj, key):
+        ppo = config.ppo
+        x = space.achieved(carry.env_state.obs)
+        extra = opts.ll_inputs(space, carry.options, x)
+        _, _, last_value = setup.ll_model.apply(
+            ts.ll_params,
+            carry.ll_hidden,
+            ll_observation(carry.env_state.obs, extra),
+            carry.options.need_decision,
+        )
+        advantages, returns = gae(
+            traj.ll_reward,
+            traj.ll_value,
+            traj.option_end,
+            jnp.zeros_like(traj.option_end),
+            None,
+            last_value,
+            gamma=ppo.gamma,
+            lam=ppo.gae_lambda,
+            timeout_terminal=True,
+        )
+        clip_eps = linear_decay(ppo.clip_eps, ts.update, num_updates, ppo.anneal_clip)
+
+        def loss_fn(params, hidden0, mb):
+            seq, adv, ret = mb  # leaves [T, B, ...]
+            obs = ll_observation(seq.obs, seq.ll_extra)
+            _, dist, value = unroll(setup.ll_model, params, hidden0, obs, seq.decision)
+            return ppo_objective(
+                dist.log_prob(seq.ll_action),
+                seq.ll_log_prob,
+                adv,
+                value,
+                seq.ll_value,
+                ret,
+                dist.entropy(),
+                clip_eps=clip_eps,
+                vf_coef=ppo.vf_coef,
+                ent_coef=ppo.ent_coef,
+            )
+
+        return _epochs(
+            ppo,
+            key,
+            ts.ll_params,
+            ts.ll_opt_state,
+            ll_opt,
+            loss_fn,
+            start.ll_hidden,
+            (traj, advantages, returns),
+            ts.update,
+            clip_eps,
+        )
+
+    def _update_hl(setup, config, ts, start, carry, traj, key):
+        ppo = hrl.hl
+        _, _, last_value = setup.hl_model.apply(
+            ts.hl_params, carry.hl_hidden, carry.env_state.obs, carry.episode_start
+        )
+        advantages, returns = option_gae(
+            traj.decision,
+            traj.reward,
+            traj.terminated,
+            traj.truncated,
+            traj.hl_value,
+            traj.hl_final_value,
+            last_value,
+            ppo.gamma,
+            ppo.gae_lambda,
+            smdp=hrl.hl_return == "smdp",
+            timeout_terminal=config.env.timeout_terminal,
+        )
+        clip_eps = linear_decay(ppo.clip_eps, ts.update, num_updates, ppo.anneal_clip)
+
+        def loss_fn(params, hidden0, mb):
+            seq, adv, ret = mb  # leaves [T, B, ...]
+            dist, value = unroll_hl(
+                setup.hl_model, params, hidden0, seq.obs, seq.episode_start, seq.decision
+            )
+            return ppo_objective(
+                dist.log_prob(seq.hl_action),
+                seq.hl_log_prob,
+                adv,
+                value,
+                seq.hl_value,
+                ret,
+                dist.entropy(),
+                clip_eps=clip_eps,
+                vf_coef=ppo.vf_coef,
+                ent_coef=ppo.ent_coef,
+                mask=seq.decision,
+            )
+
+        return _epochs(
+            ppo,
+            key,
+            ts.hl_params,
+            ts.hl_opt_state,
+            hl_opt,
+            loss_fn,
+            start.hl_hidden,
+            (traj, advantages, returns),
+            ts.update,
+            clip_eps,
+        )
+
+    def _epochs(
+        ppo: PPOConfig,
+        key,
+        params,
+        opt_state,
+        optimizer,
+        loss_fn,
+        hidden0,
+        batch,
+        update_idx,
+        clip_eps,
+    ):
+        lr = linear_decay(ppo.lr, update_idx, num_updates, ppo.anneal_lr)
+        params, opt_state, sgd = ppo_epochs(
+            key,
+            params,
+            opt_state,
+            optimizer,
+            loss_fn,
+            hidden0,
+            batch,
+            lr=lr,
+            num_epochs=ppo.update_epochs,
+            num_minibatches=ppo.num_minibatches,
+        )
+        return params, opt_state, dict(sgd, lr=lr, clip_eps=clip_eps)
+
+    return Learner(init=init, update=update)
+
+
+def _metrics(
+    space: SubgoalSpace,
+    ts: HRLTrainState,
+    traj: HRLTransition,
+    ll_sgd: dict[str, jax.Array],
+    hl_sgd: dict[str, jax.Array],
+    steps_per_update: int,
+) -> Metrics:
+    """The flat dict of scalars the run layer logs for one HRL4IN update."""
+    ended = traj.option_end.astype(jnp.float32)  # [T, N]
+    num_options = jnp.maximum(jnp.sum(ended), 1.0)
+    energy = jnp.asarray(space.energy)[traj.selector]
+    max_energy = float(np.max(space.energy))
+    metrics = {
+        **episode_metrics(traj.metrics),
+        **{k: jnp.mean(v) for k, v in ll_sgd.items() if k != "ratio_max_dev"},
+        **{f"hl/{k}": jnp.mean(v) for k, v in hl_sgd.items() if k != "ratio_max_dev"},
+        "ratio_dev_first": ll_sgd["ratio_max_dev"][0, 0],
+        "hl/ratio_dev_first": hl_sgd["ratio_max_dev"][0, 0],
+        "energy_saving": 1.0 - jnp.mean(energy) / max_energy,
+        "option_length": jnp.sum(traj.option_length * ended) / num_options,
+        "subgoal_success": jnp.sum(traj.reached * ended) / num_options,
+        "intrinsic_return": jnp.sum(traj.ll_reward) / num_options,
+        "env_steps": ts.update * steps_per_update,
+        "update": ts.update,
+    }
+    for e, name in enumerate(space.selector_names):
+        metrics[f"selector/{name}"] = jnp.mean((traj.selector == e).astype(jnp.float32))
+    finite = all_finite((ll_sgd, hl_sgd, ts.hl_params, ts.ll_params))
+    metrics["nonfinite"] = jnp.logical_not(finite).astype(jnp.int32)
+    return metrics

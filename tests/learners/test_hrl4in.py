@@ -1,0 +1,140 @@
+"""HRL4IN learner invariants: decision-step HL data, unmasked log-probs, frozen HL, replay."""
+
+import dataclasses
+
+import jax
+import numpy as np
+import pytest
+
+from hrl4in_jax.config import HRLConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.learners import hrl4in
+from hrl4in_jax.learners.api import run_updates
+from hrl4in_jax.nn.actor_critic import unroll
+from hrl4in_jax.rl.hrl_rollout import collect_hrl, ll_observation, unroll_hl
+
+SMALL = TrainConfig(
+    algo="hrl4in",
+    num_envs=4,
+    num_steps=24,
+    total_env_steps=4 * 24 * 3,
+    network=NetworkConfig(hidden_size=16, gru_size=16),
+    ppo=PPOConfig(num_minibatches=2, update_epochs=2),
+    hrl=HRLConfig(hl=PPOConfig(lr=1e-3, num_minibatches=2, update_epochs=2), hl_freeze_updates=2),
+)
+
+
+@pytest.fixture(scope="module")
+def run():
+    """Three updates of a tiny config (HL frozen for the first two), plus one rollout."""
+    learner = hrl4in.make_train(SMALL)
+    ts0 = jax.jit(learner.init)(jax.random.PRNGKey(3))
+    states, metrics = [], []
+    step = jax.jit(learner.update)
+    ts = ts0
+    for _ in range(3):
+        ts, m = step(ts)
+        states.append(ts)
+        metrics.append(jax.tree.map(np.asarray, m))
+    return learner, ts0, states, metrics
+
+
+def _collect(ts0, num_steps=24):
+    setup = hrl4in.make_setup(SMALL)
+    run = jax.jit(lambda hp, lp, c: collect_hrl(setup, hp, lp, c, num_steps))
+    return setup, *run(ts0.hl_params, ts0.ll_params, ts0.carry)
+
+
+def test_frozen_hl_keeps_params_and_optimizer_state(run):
+    _, ts0, states, metrics = run
+    same = lambda a, b: all(
+        np.array_equal(x, y) for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True)
+    )
+    assert [int(m["hl_frozen"]) for m in metrics] == [1, 1, 0]
+    for ts in states[:2]:
+        assert same(ts.hl_params, ts0.hl_params)
+        assert same(ts.hl_opt_state, ts0.hl_opt_state)
+        assert not same(ts.ll_params, ts0.ll_params)
+    assert not same(states[2].hl_params, ts0.hl_params)
+    assert not same(states[2].hl_opt_state, ts0.hl_opt_state)
+
+
+def test_first_minibatch_replays_the_rollout_exactly(run):
+    *_, metrics = run
+    for m in metrics:
+        assert m["ratio_dev_first"] == 0.0
+        assert m["hl/ratio_dev_first"] < 1e-5  # the HL Gaussian's mean differs by float ulps
+        assert m["nonfinite"] == 0
+
+
+def test_log_probs_are_of_the_unmasked_samples_and_replay_matches(run):
+    _, ts0, _, _ = run
+    setup, _, traj = _collect(ts0)
+    obs = ll_observation(traj.obs, traj.ll_extra)
+    _, dist, value = unroll(setup.ll_model, ts0.ll_params, ts0.carry.ll_hidden, obs, traj.decision)
+    np.testing.assert_allclose(dist.log_prob(traj.ll_action), traj.ll_log_prob, atol=1e-5)
+    np.testing.assert_allclose(value, traj.ll_value, atol=1e-5)
+    # Some stored LL actions command a component that the selector masked out.
+    masked = np.asarray(traj.ll_extra["action_mask"]) == 0
+    assert np.any((np.asarray(traj.ll_action) != 0) & masked)
+    hl_dist, hl_value = unroll_hl(
+        setup.hl_model,
+        ts0.hl_params,
+        ts0.carry.hl_hidden,
+        traj.obs,
+        traj.episode_start,
+        traj.decision,
+    )
+    dec = np.asarray(traj.decision)
+    hl_logp = np.asarray(hl_dist.log_prob(traj.hl_action))
+    np.testing.assert_allclose(hl_logp[dec], np.asarray(traj.hl_log_prob)[dec], atol=1e-4)
+    np.testing.assert_allclose(np.asarray(hl_value)[dec], np.asarray(traj.hl_value)[dec], atol=1e-5)
+
+
+def test_options_carry_over_and_respect_t(run):
+    _, ts0, _, _ = run
+    _, carry, traj = _collect(ts0)
+    dec = np.asarray(traj.decision)
+    assert dec[0].all()  # every env starts with a decision
+    length = np.asarray(traj.option_length)
+    assert length.max() <= SMALL.hrl.option_len
+    # The next step after an option end is a decision; otherwise the option continues.
+    ended = np.asarray(traj.option_end)
+    np.testing.assert_array_equal(dec[1:], ended[:-1])
+    np.testing.assert_array_equal(np.asarray(carry.options.need_decision), ended[-1])
+    # The selector only changes at decisions.
+    sel = np.asarray(traj.selector)
+    assert np.all((sel[1:] == sel[:-1]) | dec[1:])
+
+
+def test_chunked_updates_equal_one_scan():
+    learner = hrl4in.make_train(SMALL)
+    ts = jax.jit(learner.init)(jax.random.PRNGKey(5))
+    scan = jax.jit(lambda s, n: run_updates(learner, s, n), static_argnums=1)
+    whole, m_whole = scan(ts, 2)
+    half, m1 = scan(ts, 1)
+    half, m2 = scan(half, 1)
+    for a, b in zip(jax.tree.leaves(whole), jax.tree.leaves(half), strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(
+        m_whole["loss/total"], np.concatenate([m1["loss/total"], m2["loss/total"]])
+    )
+
+
+def test_bad_subgoal_std_length_is_a_clear_error():
+    hrl = dataclasses.replace(SMALL.hrl, subgoal_init_std=(0.1,) * 3, subgoal_min_std=(0.1,) * 3)
+    with pytest.raises(ValueError, match="hrl.subgoal_init_std: expected 4 values"):
+        hrl4in.make_train(dataclasses.replace(SMALL, hrl=hrl))
+
+
+def test_config_validation_names_hrl_fields():
+    bad = dataclasses.replace(SMALL, hrl=dataclasses.replace(SMALL.hrl, option_len=0))
+    with pytest.raises(ValueError, match="hrl.option_len"):
+        bad.validate()
+    bad = dataclasses.replace(SMALL, hrl=dataclasses.replace(SMALL.hrl, intrinsic="l3"))
+    with pytest.raises(ValueError, match="hrl.intrinsic: expected one of paper, original"):
+        bad.validate()
+    bad = dataclasses.replace(
+        SMALL, hrl=dataclasses.replace(SMALL.hrl, hl=PPOConfig(num_minibatches=3))
+    )
+    with pytest.raises(ValueError, match="hrl.hl.num_minibatches"):
+        bad.validate()
