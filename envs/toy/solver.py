@@ -74,8 +74,13 @@ def _bellman_until_fixed(value: np.ndarray, fixed: np.ndarray, backup) -> np.nda
 
 @functools.cache
 def solve() -> Solution:
-    """Optimal steps and actions for every target cell and every state (cached, read-only)."""
-    nxt = np.asarray(_next_states())  # [S, 12]
+    """Optimal steps and actions for every target cell and every state (cached, read-only).
+
+    Safe to call first inside a trace (e.g. from `optimal_action` in a scan): the transition
+    table is evaluated eagerly all the same.
+    """
+    with jax.ensure_compile_time_eval():
+        nxt = np.asarray(_next_states())  # [S, 12]
     cell = np.arange(NUM_STATES) // (4 * layout.NUM_DOOR_STATES)  # row · 11 + col of each state
     standable = layout.FREE.ravel().copy()
     standable[layout.DOOR_ROW * layout.SIZE + layout.DOOR_COL] = True

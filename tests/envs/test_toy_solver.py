@@ -96,3 +96,12 @@ def test_tables_are_consistent_and_fast_to_build():
         assert np.all(steps[r, c, r, c] == 0)  # on the target
         reach = steps[r, c][tuple(np.array(standable).T)]  # every standable agent cell
         assert np.all(reach < solver.UNREACHABLE), (r, c)
+
+
+def test_first_solve_inside_a_trace():
+    """Regression: the cached tables were first built under a scan trace and leaked a tracer."""
+    solver.solve.cache_clear()
+    state = ToyEnv().reset_to(make_state(3, 3, 0, 3, 6), jax.random.key(0))
+    action = jax.jit(lambda s: solver.optimal_action(s.env_state))(state)
+    assert action.shape == (2,)
+    assert solver.solve().steps[3, 6, 3, 3, 0, 0] == 13
