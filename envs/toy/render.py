@@ -92,7 +92,7 @@ def draw(ax: Axes, states: State | ToyState, subgoals: np.ndarray | None = None)
     agent = (last["col"], last["row"])
     ax.add_patch(Circle(agent, 0.3, fc=AGENT_COLOR, ec="k", lw=0.8, gid="agent"))
     theta = float(layout.HEADING_RAD[last["orientation"]])
-    ax.add_patch(_heading_arrow(*agent, theta, 0.2, color="w", gid="heading"))
+    ax.add_patch(_heading_arrow(*agent, theta, 0.25, color="k", gid="heading"))
     if subgoals is not None:
         for row, col, sub_theta, door in subgoal_to_grid(np.atleast_2d(subgoals)):
             ax.add_patch(

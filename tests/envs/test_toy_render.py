@@ -25,7 +25,7 @@ def test_state_picture_places_agent_goal_and_door(tmp_path):
     assert agent.center == (3, 2)
     (heading,) = _artists(fig, "heading")
     tip = heading.get_xy()[np.argmax(heading.get_xy()[:, 1])]  # facing south: rows grow
-    assert tip == pytest.approx((3, 2.42), abs=1e-6)
+    assert tip == pytest.approx((3, 2.47), abs=1e-6)
     (goal,) = _artists(fig, "goal")
     assert (goal.get_xdata()[0], goal.get_ydata()[0]) == (8, 7)
     (door,) = _artists(fig, "door")
