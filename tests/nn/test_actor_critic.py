@@ -38,12 +38,14 @@ def test_orthogonal_init_gains_follow_the_spec():
     p = _params(model, _obs(jax.random.PRNGKey(1), with_map=True))["params"]
     _assert_orthogonal(p["vector_encoder"]["kernel"], 1.0)
     _assert_orthogonal(p["gru"]["input"]["kernel"], 1.0)
-    _assert_orthogonal(p["gru"]["hidden"]["kernel"], 1.0)
+    _assert_orthogonal(p["gru"]["hidden_kernel"], 1.0)
     _assert_orthogonal(p["value"]["kernel"], 1.0)
     _assert_orthogonal(p["head"]["logits"]["kernel"], 0.01)
     for name in ("conv0", "conv1", "conv2", "dense"):
         _assert_orthogonal(p["spatial_encoder_global_map"][name]["kernel"], 1.0)
-    biases = [v for path, v in jax.tree_util.tree_leaves_with_path(p) if path[-1].key == "bias"]
+    biases = [
+        v for path, v in jax.tree_util.tree_leaves_with_path(p) if path[-1].key.endswith("bias")
+    ]
     assert biases and all(np.all(np.asarray(b) == 0) for b in biases)
 
 

@@ -24,24 +24,38 @@ def _dense(features: int, name: str) -> nn.Dense:
 
 
 class GRU(nn.Module):
-    """A GRU cell with the input and hidden projections each fused into one matmul.
+    """A GRU over a sequence, zeroing the hidden state where `reset` before each step.
 
     Same equations as `torch.nn.GRU`: r, z gates, n = tanh(W_n x + r ⊙ (U_n h + b_n)),
-    h' = (1 − z) ⊙ n + z ⊙ h.
+    h' = (1 − z) ⊙ n + z ⊙ h. The input projection of all steps is one matmul outside the time
+    scan, so only `h @ U` is sequential.
+    `__call__(hidden [B, G], x [T, B, D], reset [T, B]) -> (hidden [B, G], outputs [T, B, G])`.
     """
 
     features: int
 
     @nn.compact
-    def __call__(self, hidden: jax.Array, x: jax.Array) -> jax.Array:
-        gx = _dense(3 * self.features, "input")(x)  # [B, 3H]
-        gh = _dense(3 * self.features, "hidden")(hidden)  # [B, 3H]
-        xr, xz, xn = jnp.split(gx, 3, axis=-1)
-        hr, hz, hn = jnp.split(gh, 3, axis=-1)
-        r = jax.nn.sigmoid(xr + hr)
-        z = jax.nn.sigmoid(xz + hz)
-        n = jnp.tanh(xn + r * hn)
-        return (1.0 - z) * n + z * hidden
+    def __call__(
+        self, hidden: jax.Array, x: jax.Array, reset: jax.Array
+    ) -> tuple[jax.Array, jax.Array]:
+        g = self.features
+        gx = _dense(3 * g, "input")(x)  # [T, B, 3G]
+        kernel = self.param("hidden_kernel", _orthogonal(1.0), (g, 3 * g))
+        bias = self.param("hidden_bias", _zeros, (3 * g,))
+
+        def step(h, inputs):
+            gx_t, reset_t = inputs
+            h = jnp.where(reset_t[:, None], jnp.zeros_like(h), h)
+            gh = h @ kernel + bias  # [B, 3G]
+            xr, xz, xn = jnp.split(gx_t, 3, axis=-1)
+            hr, hz, hn = jnp.split(gh, 3, axis=-1)
+            r = jax.nn.sigmoid(xr + hr)
+            z = jax.nn.sigmoid(xz + hz)
+            n = jnp.tanh(xn + r * hn)
+            h = (1.0 - z) * n + z * h
+            return h, h
+
+        return jax.lax.scan(step, hidden, (gx, reset))
 
 
 class SpatialEncoder(nn.Module):
@@ -70,10 +84,13 @@ class SpatialEncoder(nn.Module):
 
 
 class ActorCritic(nn.Module):
-    """One step of the recurrent actor-critic for a batch of envs.
+    """The recurrent actor-critic for a batch of envs, one step or a whole sequence.
 
-    `__call__(hidden [B, G], obs {k: [B, ...]}, reset [B]) -> (hidden [B, G], dist, value [B])`.
-    `head` is any module mapping the GRU output to a distribution (see `heads`).
+    One step: `(hidden [B, G], obs {k: [B, ...]}, reset [B]) -> (hidden, dist, value [B])`.
+    A sequence (replay): `(hidden [B, G], obs {k: [T, B, ...]}, reset [T, B]) -> (hidden at the
+    end, dist with leaves [T, B, ...], value [T, B])`; the encoders, the GRU's input projection
+    and the heads then run on all T·B entries at once. `head` is any module mapping the GRU
+    output to a distribution (see `heads`).
     """
 
     head: nn.Module
@@ -87,10 +104,15 @@ class ActorCritic(nn.Module):
     def __call__(
         self, hidden: jax.Array, obs: dict[str, jax.Array], reset: jax.Array
     ) -> tuple[jax.Array, Any, jax.Array]:
-        vector, spatial = split_observations(obs)
+        sequence = reset.ndim == 2
+        if not sequence:  # one step is a sequence of length 1
+            obs, reset = jax.tree.map(lambda x: x[None], (obs, reset))
+        lead = reset.shape  # [T, B]
+        flat = {k: v.reshape(lead[0] * lead[1], *v.shape[2:]) for k, v in obs.items()}
+        vector, spatial = split_observations(flat)
         features = []
         if vector:
-            x = jnp.concatenate([obs[k].astype(jnp.float32) for k in vector], axis=-1)
+            x = jnp.concatenate([flat[k].astype(jnp.float32) for k in vector], axis=-1)
             features.append(nn.relu(_dense(self.hidden_size, "vector_encoder")(x)))
         for k in spatial:
             encoder = SpatialEncoder(
@@ -100,12 +122,13 @@ class ActorCritic(nn.Module):
                 self.conv_strides,
                 name=f"spatial_encoder_{k}",
             )
-            features.append(encoder(obs[k].astype(jnp.float32)))
-        x = jnp.concatenate(features, axis=-1)
-        hidden = jnp.where(reset[:, None], jnp.zeros_like(hidden), hidden)
-        hidden = GRU(self.gru_size, name="gru")(hidden, x)
-        value = _dense(1, "value")(hidden)[:, 0]
-        return hidden, self.head(hidden), value
+            features.append(encoder(flat[k].astype(jnp.float32)))
+        x = jnp.concatenate(features, axis=-1).reshape(*lead, -1)  # [T, B, F]
+        hidden, out = GRU(self.gru_size, name="gru")(hidden, x, reset)  # out [T, B, G]
+        if not sequence:
+            out = out[0]
+        value = _dense(1, "value")(out)[..., 0]
+        return hidden, self.head(out), value
 
     def initial_hidden(self, batch: int) -> jax.Array:
         return jnp.zeros((batch, self.gru_size), jnp.float32)
@@ -138,13 +161,6 @@ def unroll(
     """Replays whole sequences: `obs {k: [T, B, ...]}`, `reset [T, B]` from `hidden [B, G]`.
 
     Returns the final hidden state, the per-step distributions (leaves `[T, B, ...]`) and the
-    values `[T, B]`: exactly what stepping `model` one step at a time gives.
+    values `[T, B]`: what stepping `model` one step at a time gives (to float rounding).
     """
-
-    def step(h, inputs):
-        o, r = inputs
-        h, dist, value = model.apply(params, h, o, r)
-        return h, (dist, value)
-
-    hidden, (dist, value) = jax.lax.scan(step, hidden, (obs, reset))
-    return hidden, dist, value
+    return model.apply(params, hidden, obs, reset)

@@ -1,0 +1,128 @@
+"""Full flat-PPO training throughput on the ToyEnv: env steps/s of rollout + GAE + PPO update.
+
+One JSON line per (gru, num_envs) point: device, jax_version, num_envs, num_steps, gru, seeds,
+epochs, minibatches, env_steps_per_s, compile_s, and the network's FLOPs per env step (forward
+in the rollout, plus the bootstrap forward on the final observation, plus forward + backward ≈
+3 forwards per epoch in the update) → achieved FLOP/s (and the fraction of `--peak-tflops`).
+Seeds are vmapped in one program, as the trainer runs them.
+
+    JAX_PLATFORMS=cpu python benchmarks/train_throughput.py --envs 64 256 --gru 128 512
+    python benchmarks/train_throughput.py --envs 1024 4096 16384 --peak-tflops 989
+    JAX_PLATFORMS=cpu python benchmarks/train_throughput.py --reference  # issue 4's CPU setup
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import jax
+import jax.numpy as jnp
+
+from hrl4in_jax.config import EnvConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.learners.api import run_updates
+from hrl4in_jax.learners.env_factory import make_env, make_network
+from hrl4in_jax.learners.ppo import make_train
+
+
+def forward_flops_per_env(config: TrainConfig) -> float:
+    """XLA's FLOP count of one actor-critic step for one env (no loops, so it is exact)."""
+    env = make_env(config.env)
+    model = make_network(env.action_spec, config.network)
+    state = jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), 1))
+    hidden, reset = model.initial_hidden(1), jnp.ones((1,), bool)
+    params = model.init(jax.random.PRNGKey(0), hidden, state.obs, reset)
+    cost = jax.jit(model.apply).lower(params, hidden, state.obs, reset).compile().cost_analysis()
+    cost = cost[0] if isinstance(cost, list) else cost
+    return float(cost["flops"])
+
+
+def flops_per_env_step(config: TrainConfig) -> float:
+    forward = forward_flops_per_env(config)
+    rollout = 1 if config.env.timeout_terminal else 2  # + the critic on the final observation
+    return forward * (rollout + 3 * config.ppo.update_epochs)
+
+
+def measure(config: TrainConfig, updates_per_call: int, min_seconds: float) -> dict:
+    learner = make_train(config)
+    seeds = config.num_seeds
+    keys = jax.random.split(jax.random.PRNGKey(config.seed), seeds)
+    chunk = jax.jit(
+        jax.vmap(lambda s: run_updates(learner, s, updates_per_call)[0]), donate_argnums=0
+    )
+    t0 = time.perf_counter()
+    states = jax.block_until_ready(jax.jit(jax.vmap(learner.init))(keys))
+    compiled = chunk.lower(states).compile()
+    compile_s = time.perf_counter() - t0
+    states = jax.block_until_ready(compiled(states))  # warm-up call
+    calls, t0 = 0, time.perf_counter()
+    while True:
+        states = compiled(states)
+        calls += 1
+        jax.block_until_ready(states)
+        elapsed = time.perf_counter() - t0
+        if elapsed >= min_seconds:
+            break
+    steps = calls * updates_per_call * seeds * config.num_envs * config.num_steps
+    return {"env_steps_per_s": steps / elapsed, "compile_s": compile_s, "timed_calls": calls}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--envs", type=int, nargs="+", default=[64, 256])
+    parser.add_argument("--gru", type=int, nargs="+", default=[128, 512])
+    parser.add_argument("--num-steps", type=int, default=256)
+    parser.add_argument("--num-seeds", type=int, default=1)
+    parser.add_argument("--epochs", type=int, default=4)
+    parser.add_argument("--minibatches", type=int, default=8)
+    parser.add_argument("--updates-per-call", type=int, default=2)
+    parser.add_argument("--min-seconds", type=float, default=5.0)
+    parser.add_argument("--peak-tflops", type=float, default=None, help="device peak, for a %")
+    parser.add_argument(
+        "--reference",
+        action="store_true",
+        help="issue 4's CPU reference: 32 envs × 1024 steps, GRU 512, 4 epochs, 32 minibatches",
+    )
+    args = parser.parse_args()
+    if args.reference:
+        args.envs, args.gru, args.num_steps = [32], [512], 1024
+        args.epochs, args.minibatches, args.updates_per_call = 4, 32, 1
+    for gru in args.gru:
+        for num_envs in args.envs:
+            config = TrainConfig(
+                env=EnvConfig(),
+                network=NetworkConfig(gru_size=gru),
+                ppo=PPOConfig(update_epochs=args.epochs, num_minibatches=args.minibatches),
+                num_envs=num_envs,
+                num_steps=args.num_steps,
+                total_env_steps=num_envs * args.num_steps * 1000,
+                num_seeds=args.num_seeds,
+            )
+            result = measure(config, args.updates_per_call, args.min_seconds)
+            flops = flops_per_env_step(config)
+            achieved = flops * result["env_steps_per_s"]
+            line = {
+                "device": jax.devices()[0].device_kind,
+                "platform": jax.devices()[0].platform,
+                "jax_version": jax.__version__,
+                "num_envs": num_envs,
+                "num_steps": args.num_steps,
+                "gru": gru,
+                "seeds": args.num_seeds,
+                "epochs": args.epochs,
+                "minibatches": args.minibatches,
+                "updates_per_call": args.updates_per_call,
+                "env_steps_per_s": round(result["env_steps_per_s"], 1),
+                "compile_s": round(result["compile_s"], 2),
+                "timed_calls": result["timed_calls"],
+                "flops_per_env_step": round(flops),
+                "achieved_tflops": round(achieved / 1e12, 4),
+            }
+            if args.peak_tflops:
+                line["peak_fraction"] = round(achieved / 1e12 / args.peak_tflops, 4)
+            print(json.dumps(line), flush=True)
+
+
+if __name__ == "__main__":
+    main()
