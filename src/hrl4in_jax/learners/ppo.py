@@ -17,9 +17,8 @@ from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.envs.core import State
 from hrl4in_jax.learners.api import Learner, Metrics, run_updates
 from hrl4in_jax.learners.env_factory import make_env, make_network
-from hrl4in_jax.nn.actor_critic import unroll
 from hrl4in_jax.rl.gae import gae
-from hrl4in_jax.rl.ppo_loss import ppo_objective
+from hrl4in_jax.rl.ppo_loss import recurrent_ppo_loss
 from hrl4in_jax.rl.ppo_update import make_optimizer, ppo_epochs
 from hrl4in_jax.rl.rollout import RolloutCarry, Transition, collect
 
@@ -111,15 +110,17 @@ def make_train(config: TrainConfig) -> Learner:
 
         def loss_fn(params, hidden0, mb):
             seq, adv, ret = mb  # leaves [T, B, ...]
-            _, dist, value = unroll(model, params, hidden0, seq.obs, seq.reset)
-            return ppo_objective(
-                dist.log_prob(seq.action),
+            return recurrent_ppo_loss(
+                model,
+                params,
+                hidden0,
+                seq.obs,
+                seq.reset,
+                seq.action,
                 seq.log_prob,
-                adv,
-                value,
                 seq.value,
+                adv,
                 ret,
-                dist.entropy(),
                 clip_eps=clip_eps,
                 vf_coef=ppo.vf_coef,
                 ent_coef=ppo.ent_coef,

@@ -2,13 +2,18 @@
 
 Pure over arrays of any shape (`[T, B]` for recurrent minibatches); an optional `mask` restricts
 every mean to the entries that count (e.g. the high level's decision steps). Advantages are
-normalised per minibatch over the masked entries.
+normalised per minibatch over the masked entries. `recurrent_ppo_loss` is the objective of a
+minibatch of whole sequences, replayed through the recurrent actor-critic.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import jax
 import jax.numpy as jnp
+
+from hrl4in_jax.nn.actor_critic import ActorCritic, unroll
 
 ADV_EPS = 1e-8
 
@@ -73,3 +78,37 @@ def ppo_objective(
         "ratio_max_dev": jnp.max(dev if mask is None else jnp.where(mask, dev, 0.0)),
     }
     return total, metrics
+
+
+def recurrent_ppo_loss(
+    model: ActorCritic,
+    params: Any,
+    hidden0: jax.Array,
+    obs: dict[str, jax.Array],
+    reset: jax.Array,
+    action: Any,
+    old_log_prob: jax.Array,
+    old_value: jax.Array,
+    advantages: jax.Array,
+    returns: jax.Array,
+    *,
+    clip_eps: float | jax.Array,
+    vf_coef: float,
+    ent_coef: float,
+    mask: jax.Array | None = None,
+) -> tuple[jax.Array, dict[str, jax.Array]]:
+    """`ppo_objective` of sequences `[T, B, ...]` replayed from `hidden0 [B, G]` (see `unroll`)."""
+    _, dist, value = unroll(model, params, hidden0, obs, reset)
+    return ppo_objective(
+        dist.log_prob(action),
+        old_log_prob,
+        advantages,
+        value,
+        old_value,
+        returns,
+        dist.entropy(),
+        clip_eps=clip_eps,
+        vf_coef=vf_coef,
+        ent_coef=ent_coef,
+        mask=mask,
+    )
