@@ -77,10 +77,9 @@ def solve() -> Solution:
     """Optimal steps and actions for every target cell and every state (cached, read-only).
 
     Safe to call first inside a trace (e.g. from `optimal_action` in a scan): the transition
-    table is evaluated eagerly all the same.
+    table comes from running the compiled executable, which takes no traced input.
     """
-    with jax.ensure_compile_time_eval():
-        nxt = np.asarray(_next_states())  # [S, 12]
+    nxt = np.asarray(_next_states.lower().compile()())  # [S, 12]
     cell = np.arange(NUM_STATES) // (4 * layout.NUM_DOOR_STATES)  # row · 11 + col of each state
     standable = layout.FREE.ravel().copy()
     standable[layout.DOOR_ROW * layout.SIZE + layout.DOOR_COL] = True

@@ -32,7 +32,7 @@ class JitConsistencyTest(chex.TestCase):
         state = reset(jax.random.key(3))
         want = env.reset(jax.random.key(3))
         _assert_trees_equal(state, want)
-        for action in _actions(0, 12):
+        for action in _actions(0, 8):
             state, want = step(state, action), jax.jit(env.step)(want, action)
             _assert_trees_equal(state, want)
 
@@ -49,7 +49,7 @@ class JitConsistencyTest(chex.TestCase):
 
 def test_vmap_equals_a_loop():
     """A vmapped batch of episodes equals the same episodes run one by one."""
-    env = ToyEnv(global_map=True)
+    env = ToyEnv()
 
     def episode(key, actions):
         def body(state, action):

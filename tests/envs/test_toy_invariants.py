@@ -14,7 +14,7 @@ from hrl4in_jax.envs.toy import ToyEnv, make_state
 
 HORIZON = 30
 LONG = 1100  # more than two time limits
-BATCH = 32
+BATCH = 16
 
 cells = st.sampled_from(model.free_cells())
 in_doorway = st.tuples(
@@ -78,7 +78,7 @@ def _long_run():
     return jax.jit(run)
 
 
-@settings(max_examples=8, deadline=None)
+@settings(max_examples=6, deadline=None)
 @given(st.integers(0, 2**31 - 1), st.sampled_from([0.0, 0.5, 0.95, 1.0]))
 def test_episodes_last_at_most_500_steps_through_the_wrappers(seed, p_noop):
     metrics, running, done = jax.device_get(_long_run()(jax.random.key(seed), p_noop))

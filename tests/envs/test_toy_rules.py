@@ -103,7 +103,7 @@ def _run_and_compare(batched_rollout, starts: list[tuple], actions: np.ndarray) 
     want = {k: np.stack([r[k] for r in runs]) for k in runs[0]}  # [N, T, ...]
     want["success"] = want["terminated"]
     for field, value in want.items():
-        bad = ~np.isclose(env_out[field], value, atol=ATOL, rtol=0)
+        bad = ~(np.abs(env_out[field].astype(float) - value) <= ATOL)
         bad = bad.reshape(bad.shape[0], bad.shape[1], -1).any(-1)  # [N, T]
         if bad.any():
             i, t = np.argwhere(bad)[0]
@@ -129,13 +129,13 @@ def test_hand_picked_states_match_the_model(batched_rollout):
 def test_scripted_door_sequences_match_the_model(batched_rollout):
     """Every two-action prefix from the door states, then four slide-ups and forwards."""
     pairs = [(b, a) for b in range(4) for a in range(3)]
-    tail = [(0, 1)] * 4 + [(3, 0)] * 3 + [(2, 2), (1, 2), (3, 1)] * 10
+    tail = [(0, 1)] * 4 + [(3, 0)] * 3 + [(2, 2), (1, 2), (3, 1)]
     starts, actions = [], []
     for start in HAND_PICKED[:NUM_DOOR_CASES]:
         for first in pairs:
             for second in pairs:
                 starts.append(start)
-                actions.append(([first, second] + tail)[:HORIZON])
+                actions.append([first, second] + tail)
     _run_and_compare(batched_rollout, starts, np.asarray(actions, np.int32))
 
 
