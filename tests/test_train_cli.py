@@ -1,12 +1,20 @@
-"""The trainer CLI: presets, overrides, help, one-line errors, and a tiny end-to-end run."""
+"""The trainer CLI: presets, overrides, help, one-line errors, and tiny end-to-end runs.
+
+The end-to-end test trains 2 + save + resume + 2 updates and 4 uninterrupted updates of flat PPO
+in separate processes and checks the final train states are equal bit for bit.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import subprocess
 import sys
 
+import jax
+import numpy as np
+import orbax.checkpoint as ocp
 import pytest
 
 from hrl4in_jax import train
@@ -17,13 +25,12 @@ from hrl4in_jax.run.run_folder import RunFolder
 ENV = dict(os.environ, JAX_PLATFORMS="cpu")
 
 
-def cli(*args: str, cwd=None) -> subprocess.CompletedProcess:
+def cli(*args: str, env=ENV) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "hrl4in_jax.train", *args],
         capture_output=True,
         text=True,
-        env=ENV,
-        cwd=cwd,
+        env=env,
         timeout=300,
     )
 
@@ -97,3 +104,53 @@ def test_resume_of_a_folder_without_a_run_is_one_line(tmp_path, capsys):
     assert train.main(["--resume", str(tmp_path / "nothing")]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and err.startswith("error: resume:") and "not found" in err
+
+
+TINY = ["--num-envs", "4", "--num-steps", "8", "--network.hidden-size", "8",
+        "--network.gru-size", "8", "--ppo.num-minibatches", "2", "--ppo.update-epochs", "1",
+        "--total-env-steps", "128", "--chunk-updates", "2", "--progress", "off"]  # fmt: skip
+
+
+def saved_state(run_dir, step):
+    """The checkpointed train state as saved, read without building the learner."""
+    manager = ocp.CheckpointManager((run_dir / "checkpoints").absolute())
+    return manager.restore(step, args=ocp.args.StandardRestore())
+
+
+def test_tiny_run_then_resume_writes_every_run_file_and_matches_one_run(tmp_path):
+    run_dir = tmp_path / "run"
+    cached = dict(  # the resumed process reuses the first one's compiled chunk
+        ENV,
+        JAX_COMPILATION_CACHE_DIR=str(tmp_path / "xla"),
+        JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS="0",
+    )
+    first = cli(*TINY, "--run-dir", str(run_dir), "--stop-after-updates", "2", env=cached)
+    assert first.returncode == 0, first.stderr
+    assert "stopped after update 2 of 4" in first.stdout
+    second = cli("--resume", str(run_dir), env=cached)
+    assert second.returncode == 0, second.stderr
+    assert "success rate" in second.stdout.splitlines()[-1]
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["status"] == "complete" and summary["updates"] == 4
+    assert summary["latest_checkpoint"] == 4 and json.loads(second.stdout.splitlines()[0])
+    records = [json.loads(x) for x in (run_dir / "metrics.jsonl").read_text().splitlines()]
+    assert [r["update"] for r in records] == [2, 4]
+    for key in ("env_steps", "steps_per_s", "wall_s", "success", "episode_return",
+                "episode_length", "loss/total", "loss/entropy", "approx_kl"):  # fmt: skip
+        assert key in records[-1], key
+    assert sorted(p.name for p in (run_dir / "checkpoints").iterdir()) == ["2", "4"]
+    assert list((run_dir / "tb").glob("events.out.tfevents.*"))
+    assert RunFolder(run_dir).read_config()[1].total_env_steps == 128
+    whole = cli(*TINY, "--run-dir", str(tmp_path / "whole"), "--no-log-tensorboard", env=cached)
+    assert whole.returncode == 0, whole.stderr
+    resumed, uninterrupted = saved_state(run_dir, 4), saved_state(tmp_path / "whole", 4)
+    assert jax.tree.structure(resumed) == jax.tree.structure(uninterrupted)
+    for a, b in zip(jax.tree.leaves(resumed), jax.tree.leaves(uninterrupted), strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+
+
+def test_resume_without_a_checkpoint_is_one_line(tmp_path, capsys):
+    folder = saved_run(tmp_path)
+    assert train.main(["--resume", str(folder.path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: checkpoint: no checkpoint found in") and "\n" not in err

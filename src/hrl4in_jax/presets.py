@@ -26,7 +26,7 @@ PRESETS: dict[str, Preset] = {
             ppo=PPOConfig(lr=1e-3, num_minibatches=4),
             num_envs=32,
             num_steps=128,
-            total_env_steps=2_000_000,
+            total_env_steps=2_048_000,  # 500 updates: whole chunks, so one compile
             chunk_updates=10,
         ),
     ),
@@ -47,7 +47,7 @@ PRESETS: dict[str, Preset] = {
             ),
             num_envs=32,
             num_steps=256,
-            total_env_steps=20_000_000,
+            total_env_steps=20_480_000,  # 2500 updates
             chunk_updates=20,
         ),
     ),
@@ -94,7 +94,7 @@ PRESETS: dict[str, Preset] = {
             ),
             num_envs=32,
             num_steps=256,
-            total_env_steps=20_000_000,
+            total_env_steps=20_480_000,  # 2500 updates
             chunk_updates=20,
         ),
     ),

@@ -47,7 +47,7 @@ def test_reduction_matches_a_plain_python_reference(seeds):
     for i, s in enumerate(seeds):
         assert out["episodes"][i] == sum(e for e, _, _ in s)
         assert out["env_steps"][i] == 24
-        np.testing.assert_allclose(out["loss/total"][i], np.mean(loss[i]), rtol=1e-6)
+        np.testing.assert_allclose(out["loss/total"][i], np.mean(loss[i], dtype=np.float64))
         expected = reference([float(x) for x in success[i]], [e for e, _, _ in s])
         if expected is None:
             assert out["success"][i] is None

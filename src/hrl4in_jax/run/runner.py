@@ -59,7 +59,9 @@ class SeedChunks:
         return sorted(self._compiled)
 
     def init(self, keys: jax.Array) -> Any:
-        return self._init(keys)
+        """Fresh states, placed on the default device as restored checkpoints are, so that a
+        fresh and a resumed run lower to the same program (and share a compilation cache)."""
+        return jax.device_put(self._init(keys), jax.devices()[0])
 
     def abstract_state(self, keys: jax.Array) -> Any:
         """Shapes and dtypes of `init(keys)` without running it (for restoring checkpoints)."""
