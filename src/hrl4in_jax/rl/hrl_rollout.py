@@ -19,6 +19,7 @@ from hrl4in_jax.envs.core import Env, State, SubgoalSpace
 from hrl4in_jax.nn.actor_critic import ActorCritic
 from hrl4in_jax.rl import options as opts
 from hrl4in_jax.rl.intrinsic import intrinsic_reward
+from hrl4in_jax.rl.rollout import choose
 
 
 @struct.dataclass
@@ -85,6 +86,69 @@ def ll_observation(obs: dict[str, jax.Array], extra: dict[str, jax.Array]) -> di
     return {**obs, **extra}
 
 
+@struct.dataclass
+class HRLAct:
+    """What the two-level agent does at one step, before the env moves (leaves `[N, ...]`)."""
+
+    x: jax.Array  # where the agent is in subgoal space
+    decision: jax.Array  # an option starts here
+    hl_hidden: jax.Array  # the HL's state after this step (moved only at decisions)
+    hl_action: tuple
+    hl_dist: Any
+    hl_value: jax.Array
+    options: opts.Options  # with this step's new options started
+    ll_extra: dict[str, jax.Array]
+    ll_hidden: jax.Array
+    ll_action: jax.Array  # the LL's unmasked action
+    ll_dist: Any
+    ll_value: jax.Array
+    env_action: jax.Array  # the LL's action with masked components neutralised
+
+
+def act_hrl(
+    setup: HRLSetup,
+    hl_params: Any,
+    ll_params: Any,
+    c: HRLCarry,
+    hl_key: jax.Array,
+    ll_key: jax.Array,
+    greedy: bool = False,
+) -> HRLAct:
+    """The HL (kept where an option starts) and then the LL act on `c.env_state.obs`; with
+    `greedy` both take their distributions' modes. Shared by the rollout and the evaluation."""
+    space = setup.space
+    obs = c.env_state.obs
+    x = space.achieved(obs)
+    hl_hidden_new, hl_dist, hl_value = setup.hl_model.apply(
+        hl_params, c.hl_hidden, obs, c.episode_start
+    )
+    hl_action = choose(hl_dist, hl_key, greedy)
+    decision = c.options.need_decision
+    hl_hidden = jnp.where(decision[:, None], hl_hidden_new, c.hl_hidden)
+    options = opts.start(space, c.options, x, hl_action[0], hl_selector(setup, hl_action))
+
+    extra = opts.ll_inputs(space, options, x)
+    ll_hidden, ll_dist, ll_value = setup.ll_model.apply(
+        ll_params, c.ll_hidden, ll_observation(obs, extra), decision
+    )
+    ll_action = choose(ll_dist, ll_key, greedy)
+    return HRLAct(
+        x=x,
+        decision=decision,
+        hl_hidden=hl_hidden,
+        hl_action=hl_action,
+        hl_dist=hl_dist,
+        hl_value=hl_value,
+        options=options,
+        ll_extra=extra,
+        ll_hidden=ll_hidden,
+        ll_action=ll_action,
+        ll_dist=ll_dist,
+        ll_value=ll_value,
+        env_action=space.mask_action(ll_action, extra["action_mask"]),
+    )
+
+
 def collect_hrl(
     setup: HRLSetup, hl_params: Any, ll_params: Any, carry: HRLCarry, num_steps: int
 ) -> tuple[HRLCarry, HRLTransition]:
@@ -94,53 +158,41 @@ def collect_hrl(
 
     def step(c: HRLCarry, _):
         key, hl_key, ll_key = jax.random.split(c.key, 3)
-        obs = c.env_state.obs
-        x = space.achieved(obs)
-        hl_hidden_new, hl_dist, hl_value = setup.hl_model.apply(
-            hl_params, c.hl_hidden, obs, c.episode_start
-        )
-        hl_action = hl_dist.sample(hl_key)
-        decision = c.options.need_decision
-        hl_hidden = jnp.where(decision[:, None], hl_hidden_new, c.hl_hidden)
-        options = opts.start(space, c.options, x, hl_action[0], hl_selector(setup, hl_action))
-
-        extra = opts.ll_inputs(space, options, x)
-        ll_hidden, ll_dist, ll_value = setup.ll_model.apply(
-            ll_params, c.ll_hidden, ll_observation(obs, extra), decision
-        )
-        ll_action = ll_dist.sample(ll_key)
-        state = env_step(c.env_state, space.mask_action(ll_action, extra["action_mask"]))
+        a = act_hrl(setup, hl_params, ll_params, c, hl_key, ll_key)
+        state = env_step(c.env_state, a.env_action)
 
         final_obs = state.info["final_obs"]
         x_next = space.achieved(final_obs)
         reward_ll = intrinsic_reward(
             space,
             setup.intrinsic,
-            options.subgoal_abs,
-            x,
+            a.options.subgoal_abs,
+            a.x,
             x_next,
-            extra["subgoal_mask"],
+            a.ll_extra["subgoal_mask"],
             setup.intrinsic_scale,
         )
-        options, ended, reached = opts.advance(space, options, x_next, state.done, setup.option_len)
+        options, ended, reached = opts.advance(
+            space, a.options, x_next, state.done, setup.option_len
+        )
         if setup.bootstrap_truncation:
             no_reset = jnp.zeros_like(c.episode_start)
-            _, _, hl_final_value = setup.hl_model.apply(hl_params, hl_hidden, final_obs, no_reset)
+            _, _, hl_final_value = setup.hl_model.apply(hl_params, a.hl_hidden, final_obs, no_reset)
         else:
-            hl_final_value = jnp.zeros_like(hl_value)
+            hl_final_value = jnp.zeros_like(a.hl_value)
 
         transition = HRLTransition(
-            obs=obs,
-            ll_extra=extra,
+            obs=c.env_state.obs,
+            ll_extra=a.ll_extra,
             episode_start=c.episode_start,
-            decision=decision,
-            hl_action=hl_action,
-            hl_log_prob=hl_dist.log_prob(hl_action),
-            hl_value=hl_value,
+            decision=a.decision,
+            hl_action=a.hl_action,
+            hl_log_prob=a.hl_dist.log_prob(a.hl_action),
+            hl_value=a.hl_value,
             hl_final_value=hl_final_value,
-            ll_action=ll_action,
-            ll_log_prob=ll_dist.log_prob(ll_action),
-            ll_value=ll_value,
+            ll_action=a.ll_action,
+            ll_log_prob=a.ll_dist.log_prob(a.ll_action),
+            ll_value=a.ll_value,
             ll_reward=reward_ll,
             option_end=ended,
             reached=reached,
@@ -151,7 +203,7 @@ def collect_hrl(
             truncated=state.truncated,
             metrics=state.metrics,
         )
-        new_carry = HRLCarry(state, ll_hidden, hl_hidden, state.done, options, key)
+        new_carry = HRLCarry(state, a.ll_hidden, a.hl_hidden, state.done, options, key)
         return new_carry, transition
 
     return jax.lax.scan(step, carry, None, length=num_steps)

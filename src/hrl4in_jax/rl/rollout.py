@@ -44,6 +44,26 @@ class Transition:
     metrics: dict[str, jax.Array]  # the env's metrics after the step (episode stats, ...)
 
 
+def choose(dist: Any, key: jax.Array, greedy: bool) -> Any:
+    """The distribution's sample, or with `greedy` (static) its most likely action."""
+    return dist.mode() if greedy else dist.sample(key)
+
+
+def act(
+    model: ActorCritic,
+    params: Any,
+    hidden: jax.Array,
+    obs: dict[str, jax.Array],
+    reset: jax.Array,
+    key: jax.Array,
+    greedy: bool = False,
+) -> tuple[jax.Array, Any, jax.Array, Any]:
+    """One policy step for a batch: `(hidden, dist, value, action)`; shared by the rollout and
+    the evaluation."""
+    hidden, dist, value = model.apply(params, hidden, obs, reset)
+    return hidden, dist, value, choose(dist, key, greedy)
+
+
 def collect(
     env: Env,
     model: ActorCritic,
@@ -63,8 +83,7 @@ def collect(
     def step(c: RolloutCarry, _):
         key, sample_key = jax.random.split(c.key)
         obs = c.env_state.obs
-        hidden, dist, value = model.apply(params, c.hidden, obs, c.reset)
-        action = dist.sample(sample_key)
+        hidden, dist, value, action = act(model, params, c.hidden, obs, c.reset, sample_key)
         state = env_step(c.env_state, action)
         if bootstrap_truncation:
             no_reset = jnp.zeros_like(c.reset)
