@@ -26,10 +26,15 @@ def score_of(metrics: dict[str, float]) -> tuple[float, float]:
 
 
 class Checkpoints:
-    """The checkpoints of one run folder: `save` after good chunks, `restore` on resume."""
+    """The checkpoints of one run folder: `save` after good chunks, `restore` on resume.
 
-    def __init__(self, directory: Path, keep: int):
+    With `read_only` (evaluation) nothing in the folder is created, cleaned up or deleted.
+    """
+
+    def __init__(self, directory: Path, keep: int, read_only: bool = False):
         options = ocp.CheckpointManagerOptions(
+            read_only=read_only,
+            create=not read_only,
             best_fn=score_of,
             best_mode="max",
             preservation_policy=AnyPreservationPolicy(
