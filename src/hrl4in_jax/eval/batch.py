@@ -1,0 +1,182 @@
+"""Batch evaluation of trained policies: N episodes, or on the toy env every one of its starts.
+
+The env is the config's env without the learners' wrappers (no auto-reset: each episode runs
+once). Episodes start from `env.reset` with one key each, or, for the toy env's `all_starts`,
+from `reset_to` every one of the 5184 reset configurations in index order. One jitted program
+runs the episodes of one seed, or, vmapped over the parameters, of all seeds at once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import jax
+import numpy as np
+
+from hrl4in_jax.config import TrainConfig
+from hrl4in_jax.envs.core import Env, State
+from hrl4in_jax.envs.toy import ToyEnv, all_starts
+from hrl4in_jax.envs.toy.solver import optimal_action, optimal_steps_per_start
+from hrl4in_jax.envs.toy.subgoals import BASE_AND_ARM
+from hrl4in_jax.eval.episodes import Records, run_episodes
+from hrl4in_jax.eval.policies import EvalPolicy, callable_policy, learned_policy, policy_params
+from hrl4in_jax.eval.summary import FULL_BODY_ENERGY, summarize
+from hrl4in_jax.learners.env_factory import ENV_BUILDERS
+
+DEFAULT_EPISODES = 100  # for envs without a fixed set of starts
+
+
+def _toy_pose(s: Any) -> dict[str, jax.Array]:
+    return {f.name: getattr(s, f.name) for f in dataclasses.fields(s)}
+
+
+def _door_pose(s: Any) -> dict[str, jax.Array]:
+    return {"qpos": s.data.qpos}
+
+
+POSES = {"toy": _toy_pose, "door": _door_pose}
+"""What a trajectory keeps of each env's dynamics state, per step (small, for plotting)."""
+
+
+def evaluation_env(config: TrainConfig) -> Env:
+    """The config's env as the learner sees it, minus the auto-reset and statistics wrappers."""
+    if config.env.name not in ENV_BUILDERS:
+        raise ValueError(
+            f"env.name: expected one of {', '.join(ENV_BUILDERS)} to evaluate, "
+            f"got {config.env.name!r}"
+        )
+    return ENV_BUILDERS[config.env.name](config.env)
+
+
+def selectors(env: Env) -> tuple[tuple[str, ...], np.ndarray]:
+    """Selector names and the symbolic energy per selector (one whole-body entry without any)."""
+    space = getattr(env.unwrapped, "subgoal_space", None)
+    if space is None:
+        return ("whole body",), np.array([FULL_BODY_ENERGY], np.float32)
+    return tuple(space.selector_names), np.asarray(space.energy, np.float32)
+
+
+def first_states(env: Env, key: jax.Array, episodes: int | None) -> State:
+    """`episodes` random starts from `env.reset`, or (None, toy env) all starts in index order."""
+    if episodes is None:
+        if not isinstance(env.unwrapped, ToyEnv):
+            raise ValueError("episodes: every start is defined for the toy env only; pass N")
+        starts = all_starts()
+        keys = jax.random.split(key, starts.row.shape[0])
+        return jax.vmap(env.reset_to)(starts, keys)
+    if not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes: expected a positive integer, got {episodes!r}")
+    return jax.vmap(env.reset)(jax.random.split(key, episodes))
+
+
+def evaluate_policy(
+    env: Env,
+    policy: EvalPolicy,
+    params: Any,
+    *,
+    key: jax.Array,
+    episodes: int | None,
+    env_name: str | None = None,
+    keep_trajectory: bool = False,
+    seed_axis: bool = False,
+) -> dict[str, np.ndarray]:
+    """Records of `policy` on `env` (see `episodes.run_episodes`), as numpy arrays.
+
+    With `seed_axis` the leaves of `params` carry a leading seed axis, and so do the records.
+    `env_name` picks the trajectory's pose fields (`POSES`) when `keep_trajectory`.
+    """
+    reset_key, run_key = jax.random.split(key)
+    _, energy = selectors(env)
+    pose = POSES[env_name] if keep_trajectory else None
+    max_steps = int(env.unwrapped.max_steps)
+
+    def one_seed(p: Any, first: State) -> Records:
+        return run_episodes(
+            env,
+            policy,
+            p,
+            first,
+            run_key,
+            max_steps=max_steps,
+            energy_per_selector=energy,
+            pose=pose,
+        )
+
+    run = jax.vmap(one_seed, in_axes=(0, None)) if seed_axis else one_seed
+
+    @jax.jit
+    def program(p: Any) -> Records:
+        return run(p, first_states(env, reset_key, episodes))
+
+    return jax.device_get(program(params))
+
+
+def evaluate_learned(
+    config: TrainConfig,
+    params: Any,
+    greedy: bool,
+    *,
+    key: jax.Array | None = None,
+    episodes: int | None = None,
+    keep_trajectory: bool = False,
+    seed_axis: bool = False,
+) -> dict[str, np.ndarray]:
+    """Records of the policy `config`'s learner trains, with `params` from `policy_params`."""
+    env = evaluation_env(config)
+    names, _ = selectors(env)
+    policy = learned_policy(config, greedy, full_body=len(names) - 1)
+    return evaluate_policy(
+        env,
+        policy,
+        params,
+        key=jax.random.PRNGKey(0) if key is None else key,
+        episodes=episodes,
+        env_name=config.env.name,
+        keep_trajectory=keep_trajectory,
+        seed_axis=seed_axis,
+    )
+
+
+def check_toy(config: TrainConfig) -> None:
+    if config.env.name != "toy":
+        raise ValueError(
+            f"env.name: all-starts evaluation needs the toy env, got {config.env.name!r}"
+        )
+
+
+def evaluate_toy_all_starts(
+    config: TrainConfig,
+    train_state: Any,
+    greedy: bool,
+    *,
+    key: jax.Array | None = None,
+    keep_trajectory: bool = True,
+) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """One seed's policy (an unbatched train state) on all 5184 toy starts: `(records, summary)`.
+
+    Records are in start-index order (`envs.toy.start_from_index`) and include `optimal_length`.
+    """
+    check_toy(config)
+    records = evaluate_learned(
+        config,
+        policy_params(config, train_state),
+        greedy,
+        key=key,
+        episodes=None,
+        keep_trajectory=keep_trajectory,
+    )
+    records["optimal_length"] = optimal_steps_per_start()
+    names, _ = selectors(evaluation_env(config))
+    return records, summarize(records, names, records["optimal_length"])
+
+
+def solver_policy() -> EvalPolicy:
+    """The toy env's BFS-optimal policy (whole body), for reference rows and tests."""
+    act = lambda state, key: jax.vmap(optimal_action)(state.env_state)
+    return callable_policy(act, full_body=BASE_AND_ARM)
+
+
+def take_seed(train_state: Any, seed: int) -> Any:
+    """One seed's train state from a seed-vmapped one."""
+    return jax.tree.map(lambda x: x[seed], train_state)
