@@ -3,7 +3,8 @@
 The preset gives every field's default and the flags override them (`--ppo.lr 3e-4`,
 `--num-seeds 7`). `--resume RUN_DIR` starts from that run's saved config instead and continues
 its trajectory from the latest checkpoint. Bad input exits with code 2 and one line naming the
-field; a run stopped by non-finite values exits with code 1.
+field; a run stopped by non-finite values exits with code 1, one stopped by Ctrl-C or SIGTERM
+(after saving its last finished chunk) with 130.
 """
 
 from __future__ import annotations
@@ -30,6 +31,9 @@ PresetName = Literal[tuple(PRESETS)]  # type: ignore[valid-type]
 
 LEARNERS = {"ppo": "hrl4in_jax.learners.ppo", "hrl4in": "hrl4in_jax.learners.hrl4in"}
 """Module of each algo's `make_train(config) -> Learner`, imported on use."""
+
+EXIT_CODES = {"nonfinite": 1, "interrupted": 130}
+"""Exit codes of runs that did not finish; 0 for `complete` and `stopped`, 2 for bad input."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -107,7 +111,7 @@ def prepare(preset: str, train: TrainConfig, run: RunConfig) -> tuple[RunFolder,
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Runs the CLI; returns the exit code (0 done, 1 stopped on non-finite values, 2 bad input)."""
+    """Runs the CLI; returns the exit code (see `EXIT_CODES`)."""
     try:
         preset, train, run = parse(sys.argv[1:] if argv is None else argv)
         learner = make_learner(train)
@@ -118,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     print(json.dumps(summary))
     print(report(summary))
-    return 1 if summary["status"] == "nonfinite" else 0
+    return EXIT_CODES.get(summary["status"], 0)
 
 
 def report(summary: dict) -> str:

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import signal
 
 import jax
 import numpy as np
 import pytest
 from fake_learner import make_fake_learner, tiny_config
 
-from hrl4in_jax.learners.api import run_updates
+from hrl4in_jax.learners.api import Learner, run_updates
 from hrl4in_jax.run import runner
 from hrl4in_jax.run.checkpoints import Checkpoints
 from hrl4in_jax.run.run_config import RunConfig
@@ -132,3 +134,35 @@ def test_resume_of_a_finished_run_names_the_budget_field(tmp_path, chunks):
     runner.train(chunks, config, QUIET, folder, "test")
     with pytest.raises(ValueError, match=r"^total_env_steps: the run already did 3 of 3"):
         runner.train(chunks, config, QUIET, folder, "test", resume=True)
+
+
+def signalling_learner(at_update: int):
+    """The fake learner, sending this process one SIGTERM from inside update `at_update`."""
+    inner, sent = make_fake_learner(), []
+
+    def send(step):
+        if int(step) == at_update and not sent:
+            sent.append(step)
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    def update(state):
+        new, metrics = inner.update(state)
+        jax.debug.callback(send, new["update"])
+        return new, metrics
+
+    return Learner(init=inner.init, update=update)
+
+
+def test_sigterm_stops_after_the_chunk_with_a_checkpoint_and_resumes(tmp_path, chunks):
+    config = tiny_config(9, num_seeds=2)
+    folder = RunFolder(tmp_path / "run").create()
+    rare = dataclasses.replace(QUIET, checkpoint_every=100)
+    handler = signal.getsignal(signal.SIGTERM)
+    summary = runner.train(runner.SeedChunks(signalling_learner(2)), config, rare, folder, "t")
+    assert summary["status"] == "interrupted" and summary["updates"] == 3
+    assert Checkpoints(folder.checkpoints_path, keep=3).steps() == [3]
+    assert signal.getsignal(signal.SIGTERM) is handler  # put back
+    runner.train(chunks, config, QUIET, folder, "t", resume=True)
+    assert_trees_equal(
+        latest_state(folder, LEARNER, config)[1], uninterrupted(LEARNER, config, 9)[0]
+    )

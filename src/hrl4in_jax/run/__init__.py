@@ -1,1 +1,10 @@
-"""The run layer at the edge: checkpoints, logs, progress display, devices."""
+"""The run layer at the edge: it drives compiled learners and does all of a run's I/O.
+
+- `runner`: `SeedChunks` (a learner vmapped over seeds, one compiled chunk of K updates) and
+  `train` (the chunk loop: logs, checkpoints, non-finite guard, resume, clean stop on signals)
+- `checkpoints`: orbax checkpoints of the whole train state, last k plus the best
+- `metrics_log`: per-seed chunk metrics to `metrics.jsonl` and TensorBoard
+- `run_folder`, `config_io`: the run folder's files and the resolved config
+- `run_config`: `RunConfig`, the run options (folder, cadence, display)
+- `progress`, `stop_signal`: the progress display; Ctrl-C / SIGTERM handling
+"""

@@ -29,6 +29,7 @@ from hrl4in_jax.run.metrics_log import (
 from hrl4in_jax.run.progress import ProgressDisplay
 from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder
+from hrl4in_jax.run.stop_signal import StopOnSignal
 
 
 def seed_keys(seed: int, num_seeds: int) -> jax.Array:
@@ -112,7 +113,8 @@ def train(
     its compiled chunks are reused by later calls with the same shapes.
 
     The summary's `status` is `complete`, `stopped` (by `run.stop_after_updates`), `interrupted`
-    (Ctrl-C; the last finished chunk is saved) or `nonfinite` (nothing of that chunk is saved).
+    (Ctrl-C or SIGTERM; the last finished chunk is saved) or `nonfinite` (nothing of that chunk
+    is saved).
     """
     keys = seed_keys(config.seed, config.num_seeds)
     checkpoints = Checkpoints(folder.checkpoints_path, run.keep_checkpoints)
@@ -127,69 +129,64 @@ def train(
         done, states = checkpoints.restore(chunks.abstract_state(keys))
     else:
         states = chunks.init(keys)
-    spu = config.steps_per_update
+    spu, n = config.steps_per_update, config.num_seeds
     stop_at = config.num_updates
     if run.stop_after_updates is not None:
         stop_at = min(stop_at, done + run.stop_after_updates)
-    log = MetricsLog(
-        folder.path,
-        run.log_tensorboard,
-        resume_update=done if resume else None,
-        resume_env_steps=done * spu if resume else None,
-    )
+    resumed_at = done if resume else None
+    resumed_env_steps = None if resumed_at is None else done * spu
+    log = MetricsLog(folder.path, run.log_tensorboard, resumed_at, resumed_env_steps)
     records = read_records(folder.metrics_path)
     last = records[-1] if records else None
-    saved = done if resume else None
+    saved = resumed_at
     status, message = "complete", ""
-    start = time.perf_counter()
-    env_steps_run, run_s, chunk_index = 0, 0.0, 0
-    display = ProgressDisplay(run.progress, config.num_updates * spu, done * spu, config.num_seeds)
+    start, run_s, chunk_index = time.perf_counter(), 0.0, 0
+    display = ProgressDisplay(run.progress, config.num_updates * spu, done * spu, n)
+    stop, caught = StopOnSignal(), False
     try:
-        with display:
-            while done < stop_at:
-                k = min(config.chunk_updates, stop_at - done)
-                compile_before = chunks.compile_s
-                chunk_start = time.perf_counter()
-                new_states, raw, finite = chunks.run(states, k)
-                chunk_s = time.perf_counter() - chunk_start - (chunks.compile_s - compile_before)
-                reduced = reduce_chunk(raw)
-                bad = nonfinite_metrics(raw)
-                if bad or not finite.all():
-                    status = "nonfinite"
-                    message = _nonfinite_message(done, k, bad, finite, saved, folder)
-                    break
-                states, done, chunk_index = new_states, done + k, chunk_index + 1
-                env_steps_run += k * spu * config.num_seeds
-                run_s += chunk_s
-                last = {
-                    "update": done,
-                    "env_steps": done * spu,
-                    "wall_s": round(time.perf_counter() - start, 3),
-                    "chunk_s": round(chunk_s, 4),
-                    "steps_per_s": round(k * spu * config.num_seeds / chunk_s, 1),
-                }
-                last.update((n, v) for n, v in reduced.items() if n not in last)
-                log.write(last)
-                display.update(
-                    done * spu,
-                    last["steps_per_s"],
-                    seed_mean(last.get("episode_return", [])),
-                    seed_mean(last.get("success", [])),
-                )
-                if chunk_index % run.checkpoint_every == 0 or done == stop_at:
-                    _save(checkpoints, done, states, last)
-                    saved = done
-    except KeyboardInterrupt:
-        status, message = "interrupted", f"interrupted after update {done}"
-        if done != saved:
-            _save(checkpoints, done, states, last)
-            saved = done
+        try:
+            with display, stop:
+                while done < stop_at and not stop.requested:
+                    k = min(config.chunk_updates, stop_at - done)
+                    compile_before, chunk_start = chunks.compile_s, time.perf_counter()
+                    new_states, raw, finite = chunks.run(states, k)
+                    chunk_s = time.perf_counter() - chunk_start
+                    chunk_s -= chunks.compile_s - compile_before
+                    bad = nonfinite_metrics(raw)
+                    if bad or not finite.all():
+                        status = "nonfinite"
+                        message = _nonfinite_message(done, k, bad, finite, saved, folder)
+                        break
+                    states, done, chunk_index = new_states, done + k, chunk_index + 1
+                    run_s += chunk_s
+                    last = {
+                        "update": done,
+                        "env_steps": done * spu,
+                        "wall_s": round(time.perf_counter() - start, 3),
+                        "chunk_s": round(chunk_s, 4),
+                        "steps_per_s": round(k * spu * n / chunk_s, 1),
+                    }
+                    last.update((m, v) for m, v in reduce_chunk(raw).items() if m not in last)
+                    log.write(last)
+                    ret, success = _scores(last)
+                    display.update(done * spu, last["steps_per_s"], ret, success)
+                    if chunk_index % run.checkpoint_every == 0 or done == stop_at:
+                        checkpoints.save(done, states, success, ret)
+                        saved = done
+        except KeyboardInterrupt:  # a second Ctrl-C, mid-chunk: the last finished chunk is whole
+            caught = True
+        if (caught or stop.requested) and status != "nonfinite":
+            status, message = "interrupted", f"interrupted after update {done}; --resume continues"
+            if done != saved:
+                ret, success = _scores(last)
+                checkpoints.save(done, states, success, ret)
     finally:
         checkpoints.wait()
         log.close()
     if status == "complete" and done < config.num_updates:
         status = "stopped"
         message = f"stopped after update {done} of {config.num_updates}; --resume to continue"
+    last, trained = last or {}, done - (resumed_at or 0)
     summary = {
         "status": status,
         "message": message,
@@ -198,14 +195,14 @@ def train(
         "updates": done,
         "num_updates": config.num_updates,
         "env_steps_per_seed": done * spu,
-        "num_seeds": config.num_seeds,
+        "num_seeds": n,
         "wall_s": round(time.perf_counter() - start, 3),
         "compile_s": round(chunks.compile_s, 3),
-        "steps_per_s": round(env_steps_run / run_s, 1) if run_s > 0 else None,
-        "success": (last or {}).get("success"),
-        "success_mean": _json_float(seed_mean((last or {}).get("success", []))),
-        "episode_return": (last or {}).get("episode_return"),
-        "episode_length": (last or {}).get("episode_length"),
+        "steps_per_s": round(trained * spu * n / run_s, 1) if run_s > 0 else None,
+        "success": last.get("success"),
+        "success_mean": _json_float(_scores(last)[1]),
+        "episode_return": last.get("episode_return"),
+        "episode_length": last.get("episode_length"),
         "latest_checkpoint": checkpoints.latest_step(),
         "best_checkpoint": checkpoints.best_step(),
     }
@@ -214,11 +211,10 @@ def train(
     return summary
 
 
-def _save(checkpoints: Checkpoints, step: int, states: Any, record: dict[str, Any] | None) -> None:
+def _scores(record: dict[str, Any] | None) -> tuple[float, float]:
+    """`(mean return, mean success)` over seeds of a chunk record; NaN where there is none."""
     record = record or {}
-    success = seed_mean(record.get("success", []))
-    ret = seed_mean(record.get("episode_return", []))
-    checkpoints.save(step, states, success, ret)
+    return seed_mean(record.get("episode_return", [])), seed_mean(record.get("success", []))
 
 
 def _nonfinite_message(
