@@ -1,6 +1,7 @@
 """What a running job shows: a rich progress bar, one line per chunk, or nothing.
 
-Steps count env steps per seed (the budget); steps/s counts all seeds together (the throughput).
+Steps count env steps per seed (the budget); steps/s counts all seeds together (the throughput),
+averaged over this invocation's chunks without compilation, and sets the ETA.
 """
 
 from __future__ import annotations
@@ -74,9 +75,4 @@ class ProgressDisplay:
         if self._bar is not None:
             self._bar.update(self._task, completed=env_steps, description=text)
         elif self.mode == "lines":
-            self._console.print(text, highlight=False)
-
-    def message(self, text: str) -> None:
-        """A line above the bar (or on its own without one), unless the display is off."""
-        if self.mode != "off":
-            self._console.print(text, highlight=False)
+            self._console.print(text, highlight=False, soft_wrap=True)

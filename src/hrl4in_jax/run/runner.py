@@ -169,7 +169,8 @@ def train(
                     last.update((m, v) for m, v in reduce_chunk(raw).items() if m not in last)
                     log.write(last)
                     ret, success = _scores(last)
-                    display.update(done * spu, last["steps_per_s"], ret, success)
+                    average_rate = (done - (resumed_at or 0)) * spu * n / run_s
+                    display.update(done * spu, average_rate, ret, success)
                     if chunk_index % run.checkpoint_every == 0 or done == stop_at:
                         checkpoints.save(done, states, success, ret)
                         saved = done
