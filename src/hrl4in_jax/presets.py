@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from hrl4in_jax.config import HRLConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.config import EnvConfig, HRLConfig, NetworkConfig, PPOConfig, TrainConfig
 
 
 @dataclasses.dataclass(frozen=True)
@@ -54,10 +54,13 @@ PRESETS: dict[str, Preset] = {
     # The authors' released toy script (train_hrl_toy_env.py + run_train_toy_env.sh), with its
     # 32 envs × 1024 steps reshaped to 256 envs × 128 steps: the same 32768 samples and 32
     # minibatches (of 8 whole env sequences) per update, 8× fewer sequential rollout steps.
+    # Like the authors' code it treats the time limit as terminal: with γ_HL = 0.999 per option
+    # a bootstrapped time-out is worth almost as much as success, which starves the HL of signal.
     "toy-hrl4in": Preset(
         "HRL4IN on the toy env, the authors' released toy settings (GRU 512, 256 envs × 128)",
         TrainConfig(
             algo="hrl4in",
+            env=EnvConfig(timeout_terminal=True),
             network=NetworkConfig(hidden_size=256, gru_size=512),
             ppo=PPOConfig(
                 lr=1e-3, clip_eps=0.1, anneal_clip=True, ent_coef=0.03, num_minibatches=32

@@ -6,7 +6,7 @@ import jax
 import numpy as np
 import pytest
 
-from hrl4in_jax.config import HRLConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.config import EnvConfig, HRLConfig, NetworkConfig, PPOConfig, TrainConfig
 from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.api import run_updates
 from hrl4in_jax.nn.actor_critic import unroll
@@ -138,3 +138,26 @@ def test_config_validation_names_hrl_fields():
     )
     with pytest.raises(ValueError, match="hrl.hl.num_minibatches"):
         bad.validate()
+
+
+@pytest.mark.slow
+def test_hrl4in_solves_a_reduced_toy_task():
+    """Starts 1–2 cells from the target in its room, 8-step limit (terminal, as the authors')."""
+    cfg = TrainConfig(
+        algo="hrl4in",
+        env=EnvConfig(start_radius=2, max_steps=8, timeout_terminal=True),
+        network=NetworkConfig(hidden_size=64, gru_size=32),
+        ppo=PPOConfig(lr=3e-3, clip_eps=0.1, ent_coef=0.03, num_minibatches=4, anneal_clip=True),
+        hrl=HRLConfig(
+            hl=PPOConfig(lr=3e-3, gamma=0.999, clip_eps=0.1, ent_coef=0.03, num_minibatches=4)
+        ),
+        num_envs=64,
+        num_steps=16,
+        total_env_steps=64 * 16 * 250,
+    )
+    learner = hrl4in.make_train(cfg)
+    run = jax.jit(lambda k: run_updates(learner, learner.init(k), cfg.num_updates))
+    _, metrics = run(jax.random.PRNGKey(0))
+    success = np.asarray(metrics["success"])
+    assert success[:5].mean() < 0.3
+    assert success[-10:].mean() >= 0.85, success[::10]
