@@ -9,6 +9,8 @@ runs the episodes of one seed, or, vmapped over the parameters, of all seeds at 
 from __future__ import annotations
 
 import dataclasses
+import functools
+from collections.abc import Callable
 from typing import Any
 
 import jax
@@ -21,7 +23,8 @@ from hrl4in_jax.envs.toy.solver import optimal_action, optimal_steps_per_start
 from hrl4in_jax.envs.toy.subgoals import BASE_AND_ARM
 from hrl4in_jax.eval.episodes import Records, run_episodes
 from hrl4in_jax.eval.policies import EvalPolicy, callable_policy, learned_policy, policy_params
-from hrl4in_jax.eval.summary import FULL_BODY_ENERGY, summarize
+from hrl4in_jax.eval.run_loading import LoadedRun
+from hrl4in_jax.eval.summary import FULL_BODY_ENERGY, seed_records, summarize
 from hrl4in_jax.learners.env_factory import ENV_BUILDERS
 
 DEFAULT_EPISODES = 100  # for envs without a fixed set of starts
@@ -70,46 +73,62 @@ def first_states(env: Env, key: jax.Array, episodes: int | None) -> State:
     return jax.vmap(env.reset)(jax.random.split(key, episodes))
 
 
-def evaluate_policy(
+def make_program(
     env: Env,
     policy: EvalPolicy,
-    params: Any,
     *,
-    key: jax.Array,
     episodes: int | None,
     env_name: str | None = None,
     keep_trajectory: bool = False,
     seed_axis: bool = False,
-) -> dict[str, np.ndarray]:
-    """Records of `policy` on `env` (see `episodes.run_episodes`), as numpy arrays.
+) -> Callable[[Any, jax.Array], Records]:
+    """The jitted `(params, key) -> records` of `policy` on `env` (see `episodes.run_episodes`).
 
     With `seed_axis` the leaves of `params` carry a leading seed axis, and so do the records.
     `env_name` picks the trajectory's pose fields (`POSES`) when `keep_trajectory`.
     """
-    reset_key, run_key = jax.random.split(key)
     _, energy = selectors(env)
     pose = POSES[env_name] if keep_trajectory else None
     max_steps = int(env.unwrapped.max_steps)
 
-    def one_seed(p: Any, first: State) -> Records:
+    def one_seed(p: Any, first: State, key: jax.Array) -> Records:
         return run_episodes(
-            env,
-            policy,
-            p,
-            first,
-            run_key,
-            max_steps=max_steps,
-            energy_per_selector=energy,
-            pose=pose,
+            env, policy, p, first, key, max_steps=max_steps, energy_per_selector=energy, pose=pose
         )
 
-    run = jax.vmap(one_seed, in_axes=(0, None)) if seed_axis else one_seed
+    run = jax.vmap(one_seed, in_axes=(0, None, None)) if seed_axis else one_seed
 
     @jax.jit
-    def program(p: Any) -> Records:
-        return run(p, first_states(env, reset_key, episodes))
+    def program(params: Any, key: jax.Array) -> Records:
+        reset_key, run_key = jax.random.split(key)
+        return run(params, first_states(env, reset_key, episodes), run_key)
 
-    return jax.device_get(program(params))
+    return program
+
+
+def evaluate_policy(
+    env: Env, policy: EvalPolicy, params: Any, *, key: jax.Array, **options: Any
+) -> dict[str, np.ndarray]:
+    """Records of `policy` on `env` as numpy arrays; `options` as for `make_program`."""
+    return jax.device_get(make_program(env, policy, **options)(params, key))
+
+
+@functools.lru_cache(maxsize=16)
+def _learned_program(
+    config: TrainConfig, greedy: bool, episodes: int | None, keep_trajectory: bool, seed_axis: bool
+) -> Callable[[Any, jax.Array], Records]:
+    """One compiled program per (config, options), reused across keys and checkpoints."""
+    env = evaluation_env(config)
+    names, _ = selectors(env)
+    policy = learned_policy(config, greedy, full_body=len(names) - 1)
+    return make_program(
+        env,
+        policy,
+        episodes=episodes,
+        env_name=config.env.name,
+        keep_trajectory=keep_trajectory,
+        seed_axis=seed_axis,
+    )
 
 
 def evaluate_learned(
@@ -123,19 +142,9 @@ def evaluate_learned(
     seed_axis: bool = False,
 ) -> dict[str, np.ndarray]:
     """Records of the policy `config`'s learner trains, with `params` from `policy_params`."""
-    env = evaluation_env(config)
-    names, _ = selectors(env)
-    policy = learned_policy(config, greedy, full_body=len(names) - 1)
-    return evaluate_policy(
-        env,
-        policy,
-        params,
-        key=jax.random.PRNGKey(0) if key is None else key,
-        episodes=episodes,
-        env_name=config.env.name,
-        keep_trajectory=keep_trajectory,
-        seed_axis=seed_axis,
-    )
+    program = _learned_program(config, greedy, episodes, keep_trajectory, seed_axis)
+    key = jax.random.PRNGKey(0) if key is None else key
+    return jax.device_get(program(params, key))
 
 
 def check_toy(config: TrainConfig) -> None:
@@ -180,3 +189,43 @@ def solver_policy() -> EvalPolicy:
 def take_seed(train_state: Any, seed: int) -> Any:
     """One seed's train state from a seed-vmapped one."""
     return jax.tree.map(lambda x: x[seed], train_state)
+
+
+def evaluate_run(
+    run: LoadedRun,
+    greedy: bool,
+    *,
+    episodes: int | None = None,
+    seed_index: int | None = None,
+    key: jax.Array | None = None,
+    keep_trajectory: bool = False,
+) -> tuple[dict[str, np.ndarray], list[dict[str, Any]]]:
+    """All seeds of a restored run at once (records `[S, N, ...]`), or one (`seed_index`).
+
+    `episodes` None means every start on the toy env and `DEFAULT_EPISODES` elsewhere. Returns
+    the records and one summary per evaluated seed.
+    """
+    config = run.config
+    if seed_index is not None and not 0 <= seed_index < config.num_seeds:
+        raise ValueError(
+            f"seed_index: expected an integer in [0, {config.num_seeds - 1}], got {seed_index}"
+        )
+    if episodes is None and config.env.name != "toy":
+        episodes = DEFAULT_EPISODES
+    state = run.train_state  # leaves [S, ...]
+    if seed_index is not None:
+        state = jax.tree.map(lambda x: x[seed_index : seed_index + 1], state)
+    records = evaluate_learned(
+        config,
+        policy_params(config, state),
+        greedy,
+        key=key,
+        episodes=episodes,
+        keep_trajectory=keep_trajectory,
+        seed_axis=True,
+    )
+    names, _ = selectors(evaluation_env(config))
+    optimal = optimal_steps_per_start() if episodes is None else None
+    num = records["success"].shape[0]
+    summaries = [summarize(seed_records(records, s), names, optimal) for s in range(num)]
+    return records, summaries

@@ -75,9 +75,11 @@ def load_run(run_dir: str | Path, checkpoint: str | int = "latest") -> LoadedRun
     with _quiet_orbax():
         try:
             checkpoints = Checkpoints(folder.checkpoints_path, keep=1, read_only=True)
-            step = _choose_step(checkpoints, checkpoint, folder.checkpoints_path)
-            step, state = checkpoints.restore(abstract, step)
-            checkpoints.close()
+            try:
+                step = _choose_step(checkpoints, checkpoint, folder.checkpoints_path)
+                step, state = checkpoints.restore(abstract, step)
+            finally:
+                checkpoints.close()
         except CheckpointError as e:
             raise RunFolderError(str(e)) from e
     return LoadedRun(folder.path, preset, config, state, step)

@@ -1,0 +1,134 @@
+"""The evaluation CLI: `python -m hrl4in_jax.evaluate RUN_DIR [--episodes N] [--greedy] ...`.
+
+Restores a run folder's latest (or best, or a given) checkpoint, evaluates every seed at once (or
+`--seed-index i`) in one jitted program, prints a table and writes the summaries to `--out`
+(default `eval.json` in the current directory: evaluation never writes into the run folder).
+On the toy env the default is every one of the 5184 starts; elsewhere 100 random-start episodes.
+Bad input exits with code 2 and one line naming what is wrong.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import jax
+import tyro
+
+from hrl4in_jax.eval.batch import evaluate_run
+from hrl4in_jax.eval.run_loading import LoadedRun, load_run
+
+
+@dataclasses.dataclass(frozen=True)
+class EvalArgs:
+    """Evaluate a trained run folder's policy."""
+
+    run_dir: Annotated[tyro.conf.Positional[str], tyro.conf.arg(metavar="RUN_DIR")]
+    episodes: int | None = None
+    """Random-start episodes per seed; default: all 5184 starts (toy), else 100."""
+    greedy: bool = False
+    """Take the distributions' modes instead of sampling."""
+    seed_index: int | None = None
+    """Evaluate only this seed of the run; default: all seeds at once."""
+    checkpoint: str = "latest"
+    """Which checkpoint: latest, best (mean success, then return), or an update number."""
+    out: str = "eval.json"
+    """Where to write the summaries (JSON)."""
+    key: int = 0
+    """Seed of the evaluation's own randomness (random starts, sampling)."""
+
+
+def _json_ready(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _json_ready(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_json_ready(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _fmt(x: float | None, spec: str = ".3f") -> str:
+    return "-" if x is None or not math.isfinite(x) else format(x, spec)
+
+
+def table(summaries: list[dict[str, Any]], seeds: list[int]) -> str:
+    """A fixed-width text table, one row per seed."""
+    names = list(summaries[0]["selector_usage"])
+    head = ["seed", "success [95% CI]", "length", "ratio", "return", "energy-saving"]
+    head += ["option len", "subgoal", "usage " + "/".join(names)]
+    rows = []
+    for seed, s in zip(seeds, summaries, strict=True):
+        lo, hi = s["success_ci95"]
+        usage = "/".join(_fmt(v, ".2f") for v in s["selector_usage"].values())
+        rows.append(
+            [
+                str(seed),
+                f"{s['success_rate']:.3f} [{lo:.3f}, {hi:.3f}]",
+                _fmt(s["episode_length"], ".1f"),
+                _fmt(s.get("length_ratio", math.nan), ".3f"),
+                _fmt(s["episode_return"], ".3f"),
+                _fmt(s["energy_saving"], ".3f"),
+                _fmt(s["option_length"], ".2f"),
+                _fmt(s["subgoal_success"], ".3f"),
+                usage,
+            ]
+        )
+    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+    line = lambda r: "  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True))
+    return "\n".join([line(head), *(line(r) for r in rows)])
+
+
+def report(run: LoadedRun, args: EvalArgs, summaries: list[dict[str, Any]]) -> dict[str, Any]:
+    """What `eval.json` holds: where the policy came from, how it was run, each seed's summary."""
+    seeds = list(range(run.config.num_seeds)) if args.seed_index is None else [args.seed_index]
+    return {
+        "run_dir": str(run.path),
+        "preset": run.preset,
+        "algo": run.config.algo,
+        "env": run.config.env.name,
+        "checkpoint": args.checkpoint,
+        "checkpoint_update": run.step,
+        "greedy": args.greedy,
+        "starts": "all" if args.episodes is None and run.config.env.name == "toy" else "random",
+        "key": args.key,
+        "seeds": seeds,
+        "summaries": summaries,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs the CLI; returns the exit code (0 done, 2 bad input)."""
+    args = tyro.cli(
+        EvalArgs, args=sys.argv[1:] if argv is None else argv, prog="python -m hrl4in_jax.evaluate"
+    )
+    try:
+        run = load_run(args.run_dir, args.checkpoint)
+        _, summaries = evaluate_run(
+            run,
+            args.greedy,
+            episodes=args.episodes,
+            seed_index=args.seed_index,
+            key=jax.random.PRNGKey(args.key),
+        )
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    result = _json_ready(report(run, args, summaries))
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2) + "\n")
+    print(table(summaries, result["seeds"]))
+    print(
+        f"{'greedy' if args.greedy else 'stochastic'} policy of {run.path} at update {run.step}; "
+        f"summaries in {out}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
