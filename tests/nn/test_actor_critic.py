@@ -24,7 +24,16 @@ def _model(head=None):
 
 
 def _params(model, obs):
-    return model.init(jax.random.PRNGKey(0), model.initial_hidden(B), obs, jnp.ones(B, bool))
+    init = jax.jit(model.init)  # one compilation instead of many eager ops
+    return init(jax.random.PRNGKey(0), model.initial_hidden(B), obs, jnp.ones(B, bool))
+
+
+@pytest.fixture(scope="module")
+def net():
+    """One model with vector and map inputs, initialised once (initialisers compile slowly)."""
+    model = _model()
+    obs = _obs(jax.random.PRNGKey(1), with_map=True)
+    return model, _params(model, obs), obs
 
 
 def _assert_orthogonal(kernel, gain):
@@ -33,9 +42,8 @@ def _assert_orthogonal(kernel, gain):
     np.testing.assert_allclose(gram, gain**2 * np.eye(gram.shape[0]), atol=1e-5)
 
 
-def test_orthogonal_init_gains_follow_the_spec():
-    model = _model()
-    p = _params(model, _obs(jax.random.PRNGKey(1), with_map=True))["params"]
+def test_orthogonal_init_gains_follow_the_spec(net):
+    p = net[1]["params"]
     _assert_orthogonal(p["vector_encoder"]["kernel"], 1.0)
     _assert_orthogonal(p["gru"]["input"]["kernel"], 1.0)
     _assert_orthogonal(p["gru"]["hidden_kernel"], 1.0)
@@ -77,10 +85,8 @@ def test_product_head_combines_parts():
     assert dist.log_prob(action).shape == (B,) and dist.entropy_terms().shape == (B, 5)
 
 
-def test_hidden_state_is_reset_before_the_step():
-    model = _model()
-    obs = _obs(jax.random.PRNGKey(4))
-    params = _params(model, obs)
+def test_hidden_state_is_reset_before_the_step(net):
+    model, params, obs = net
     stale = jax.random.normal(jax.random.PRNGKey(5), (B, G))
     reset = jnp.array([True, False, True])
     h, dist, v = model.apply(params, stale, obs, reset)
@@ -90,17 +96,17 @@ def test_hidden_state_is_reset_before_the_step():
     assert not np.allclose(h[1], h0[1])
 
 
-def test_unroll_equals_stepping_one_step_at_a_time():
-    model = _model()
+def test_unroll_equals_stepping_one_step_at_a_time(net):
+    model, params, _ = net
     T = 7
     obs_seq = jax.vmap(lambda k: _obs(k, with_map=True))(jax.random.split(jax.random.PRNGKey(6), T))
     reset = jax.random.bernoulli(jax.random.PRNGKey(7), 0.3, (T, B))
-    params = _params(model, jax.tree.map(lambda x: x[0], obs_seq))
     h = jax.random.normal(jax.random.PRNGKey(8), (B, G))
-    h_end, dist, values = unroll(model, params, h, obs_seq, reset)
+    h_end, dist, values = jax.jit(unroll, static_argnums=0)(model, params, h, obs_seq, reset)
+    step = jax.jit(model.apply)
     for t in range(T):
         obs_t = {k: x[t] for k, x in obs_seq.items()}
-        h, d, v = model.apply(params, h, obs_t, reset[t])
+        h, d, v = step(params, h, obs_t, reset[t])
         np.testing.assert_allclose(values[t], v, rtol=1e-6, atol=1e-6)
         np.testing.assert_allclose(dist.logits[0][t], d.logits[0], rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(h_end, h, rtol=1e-6, atol=1e-6)
