@@ -65,14 +65,17 @@
     </body>
   </worldbody>
 
+  <!-- No force limits: MJX's implicit integrator keeps a clamped servo's damping derivative
+       where the C library drops it, so clamping would split MJX from CPU MuJoCo. The gains
+       bound the forces instead (kv x the largest velocity error). -->
   <actuator>
-    <velocity name="base_x_vel" joint="base_x" kv="3000" forcelimited="true" forcerange="-400 400"/>
-    <velocity name="base_y_vel" joint="base_y" kv="3000" forcelimited="true" forcerange="-400 400"/>
-    <velocity name="base_yaw_vel" joint="base_yaw" kv="300" forcelimited="true" forcerange="-150 150"/>
-    <velocity name="arm_shoulder_yaw_vel" joint="arm_shoulder_yaw" kv="40" forcelimited="true" forcerange="-60 60"/>
-    <velocity name="arm_shoulder_pitch_vel" joint="arm_shoulder_pitch" kv="40" forcelimited="true" forcerange="-60 60"/>
-    <velocity name="arm_elbow_vel" joint="arm_elbow" kv="30" forcelimited="true" forcerange="-40 40"/>
-    <velocity name="arm_wrist_pitch_vel" joint="arm_wrist_pitch" kv="10" forcelimited="true" forcerange="-15 15"/>
-    <velocity name="arm_wrist_roll_vel" joint="arm_wrist_roll" kv="5" forcelimited="true" forcerange="-10 10"/>
+    <velocity name="base_x_vel" joint="base_x" kv="800"/>
+    <velocity name="base_y_vel" joint="base_y" kv="800"/>
+    <velocity name="base_yaw_vel" joint="base_yaw" kv="80"/>
+    <velocity name="arm_shoulder_yaw_vel" joint="arm_shoulder_yaw" kv="40"/>
+    <velocity name="arm_shoulder_pitch_vel" joint="arm_shoulder_pitch" kv="40"/>
+    <velocity name="arm_elbow_vel" joint="arm_elbow" kv="30"/>
+    <velocity name="arm_wrist_pitch_vel" joint="arm_wrist_pitch" kv="10"/>
+    <velocity name="arm_wrist_roll_vel" joint="arm_wrist_roll" kv="5"/>
   </actuator>
 </mujoco>

@@ -28,6 +28,8 @@
   <include file="door_robot.xml"/>
 
   <default>
+    <!-- lateral friction 1, no torsional or rolling friction (paper's physics table) -->
+    <pair condim="3" friction="1 1 0 0 0"/>
     <default class="static">
       <geom contype="0" conaffinity="0" group="1" friction="1 0.005 0" material="wall"/>
     </default>
@@ -45,7 +47,7 @@
     <site name="goal" pos="2.5 1.0 0.01" size="0.5 0.005" type="cylinder" material="goal"/>
 
     <body name="door" pos="-0.12 -0.5 0">
-      <joint name="door_hinge" type="hinge" axis="0 0 1" range="0 120" damping="3"
+      <joint name="door_hinge" type="hinge" axis="0 0 1" range="0 120" damping="8"
              armature="0.2"/>
       <inertial pos="0 0.49 1" mass="15" diaginertia="6.2 5 1.2"/>
       <geom name="door_panel" class="static" type="box" size="0.02 0.49 1" pos="0 0.49 1"

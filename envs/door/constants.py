@@ -1,0 +1,79 @@
+"""Names, limits and task numbers of the door env: the one place for them.
+
+Ids are never written here; `DoorEnv` resolves them from these names when it is built, so the
+MJCF can change without silently shifting indices.
+"""
+
+import math
+
+WORLD_XML = "door_world.xml"
+
+# Joints (qpos order is checked at construction).
+BASE_JOINTS = ("base_x", "base_y", "base_yaw")
+ARM_JOINTS = (
+    "arm_shoulder_yaw",
+    "arm_shoulder_pitch",
+    "arm_elbow",
+    "arm_wrist_pitch",
+    "arm_wrist_roll",
+)
+DOOR_JOINT = "door_hinge"
+BASE_ACTUATORS = ("base_x_vel", "base_y_vel", "base_yaw_vel")
+ARM_ACTUATORS = tuple(f"{j}_vel" for j in ARM_JOINTS)
+
+BASE_BODY = "base"
+DOOR_BODY = "door"
+EE_SITE = "ee"
+HANDLE_SITE = "handle"
+GOAL_SITE = "goal"
+DEPTH_CAMERA = "depth_camera"
+LATCH_EQ = "latch"
+GRASP_EQ = "grasp"
+HOME_KEY = "home"
+
+# Geoms whose contact with the door panel does not count as a collision while grasping.
+GRASP_GEOMS = ("wrist", "forearm")
+DOOR_GEOM = "door_panel"
+# Geom group holding the floor, the walls and the door panel: the only targets of depth rays.
+STATIC_GEOM_GROUP = 1
+
+# Differential drive: wheel radius and axle track (m), wheel speed limit (rad/s).
+WHEEL_RADIUS_M = 0.1
+AXLE_TRACK_M = 0.54
+WHEEL_MAX_RAD_S = 10.0
+BASE_MAX_SPEED_M_S = WHEEL_RADIUS_M * WHEEL_MAX_RAD_S
+BASE_MAX_YAW_RATE_RAD_S = 2.0 * BASE_MAX_SPEED_M_S / AXLE_TRACK_M
+# Arm joint speed limits (rad/s), in ARM_JOINTS order.
+ARM_MAX_RAD_S = (1.5, 1.5, 1.5, 2.0, 2.0)
+# Normalisers for actuator forces in the observation: wheel torque (N m) and arm joint torques.
+WHEEL_MAX_TORQUE_NM = 40.0
+ARM_MAX_TORQUE_NM = (60.0, 60.0, 40.0, 15.0, 10.0)
+
+# Timing: one env step is 0.1 s of world time, split into substeps of the model's timestep.
+CONTROL_DT_S = 0.1
+MAX_EPISODE_STEPS = 1000
+
+# Task.
+START_XY = (-2.5, 0.0)
+GOAL_XY = (2.5, 1.0)
+DOORWAY_XY = (0.0, 0.0)  # the point paths to the goal pass through while in the start room
+SUCCESS_RADIUS_M = 0.5
+GRASP_RADIUS_M = 0.1
+DOOR_OPEN_RAD = math.radians(90.0)
+DOOR_MAX_RAD = math.radians(120.0)
+TIP_OVER_RAD = math.radians(30.0)
+ENERGY_THRESHOLD = 0.05  # of the normalised joint speed
+
+# Reward weights (paper): 30 success + 2 progress - 0.001 energy - 0.01 collision.
+REWARD_WEIGHTS = {"success": 30.0, "progress": 2.0, "energy": -0.001, "collision": -0.01}
+STAGE_BONUS = REWARD_WEIGHTS["success"] / 2.0  # optional, paid when the phase advances
+
+# Observation normalisers.
+POSITION_SCALE_M = 4.5  # one isotropic scale for every position, so distances stay Euclidean
+DEPTH_MAX_M = 5.0
+
+# HRL4IN interface (spec hrl4in.md, door_env.md).
+SUBGOAL_TOLERANCE_M = 0.05
+OPTION_LENGTH = 50
+SUBGOAL_INIT_STD_M = (0.8, 0.8, 0.1)
+SUBGOAL_MIN_STD_M = (0.05, 0.05, 0.05)

@@ -1,0 +1,29 @@
+"""Door env fixtures: one env and its jitted reset/step, compiled once per test session.
+
+MJX compiles slowly on CPU (~30 s per function), so every door test reuses these.
+"""
+
+import jax
+import pytest
+
+from hrl4in_jax.envs.door import DoorEnv, ScriptedExpert
+
+
+@pytest.fixture(scope="session")
+def door_env() -> DoorEnv:
+    return DoorEnv()
+
+
+@pytest.fixture(scope="session")
+def door_step(door_env):
+    return jax.jit(door_env.step)
+
+
+@pytest.fixture(scope="session")
+def door_reset_to(door_env):
+    return jax.jit(door_env.reset_to)
+
+
+@pytest.fixture(scope="session")
+def door_expert(door_env) -> ScriptedExpert:
+    return ScriptedExpert(door_env)

@@ -1,0 +1,49 @@
+"""The MJCF files: they load in MuJoCo and MJX and keep the collision model cheap."""
+
+import mujoco
+import numpy as np
+import pytest
+from mujoco import mjx
+
+from hrl4in_jax import mjcf
+from hrl4in_jax.envs.door import constants as C
+from hrl4in_jax.envs.door.ids import DoorIds
+
+
+@pytest.fixture(scope="module")
+def model():
+    return mujoco.MjModel.from_xml_path(str(mjcf.path(C.WORLD_XML)))
+
+
+def test_robot_file_loads_alone_and_world_in_mjx(model):
+    robot = mujoco.MjModel.from_xml_path(str(mjcf.path("door_robot.xml")))
+    assert robot.nu == 8 and robot.njnt == 8
+    mjx.put_model(model)
+    assert model.nmat >= 1  # mjx.ray needs a material
+
+
+def test_only_explicit_pairs_and_no_unsupported_geoms(model):
+    assert np.all(model.geom_contype == 0) and np.all(model.geom_conaffinity == 0)
+    pair_geoms = np.concatenate([model.pair_geom1, model.pair_geom2])
+    floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    assert floor not in pair_geoms  # no wheel-floor or support-floor contacts
+    assert not np.any(model.geom_type[pair_geoms] == mujoco.mjtGeom.mjGEOM_CYLINDER)
+    assert np.allclose(model.pair_friction[:, :2], 1.0)
+    assert np.allclose(model.pair_friction[:, 2:], 0.0) and np.all(model.pair_dim == 3)
+
+
+def test_door_range_timestep_and_equalities(model):
+    ids = DoorIds.resolve(model)
+    hinge = model.joint(C.DOOR_JOINT)
+    assert np.allclose(hinge.range, [0.0, C.DOOR_MAX_RAD])
+    assert 0 < hinge.damping[0] <= 10.0
+    assert model.eq_active0[ids.latch_eq] and not model.eq_active0[ids.grasp_eq]
+    assert model.eq_type[ids.grasp_eq] == mujoco.mjtEq.mjEQ_CONNECT
+    assert np.isclose(C.CONTROL_DT_S / model.opt.timestep, 4.0)
+
+
+def test_missing_name_is_a_clear_error(model):
+    spec = mujoco.MjSpec.from_file(str(mjcf.path(C.WORLD_XML)))
+    spec.delete(spec.camera(C.DEPTH_CAMERA))
+    with pytest.raises(ValueError, match="camera 'depth_camera'"):
+        DoorIds.resolve(spec.compile())
