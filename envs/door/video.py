@@ -1,0 +1,103 @@
+"""Offscreen video of a stored door-env rollout: `mujoco.Renderer` frames written to MP4.
+
+Rendering needs an OpenGL backend chosen before mujoco is imported: `MUJOCO_GL=egl` (GPU or
+Mesa EGL) or `MUJOCO_GL=osmesa` (CPU; Debian package libosmesa6). MP4 encoding needs an ffmpeg
+binary, from PATH or from the imageio-ffmpeg wheel.
+
+    MUJOCO_GL=osmesa python -m hrl4in_jax.envs.door.video --out door_expert.mp4 --yaw 1.0
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+from collections.abc import Sequence
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+FPS = 10  # one frame per env step (0.1 s)
+
+
+def rollout_qpos(env, expert, yaw: float, max_steps: int = 400, seed: int = 0) -> np.ndarray:
+    """Joint positions `[T+1, nq]` of the expert's episode from a start yaw, for rendering."""
+    import jax
+    import jax.numpy as jnp
+
+    step, act = jax.jit(env.step), jax.jit(expert.__call__)
+    state = jax.jit(env.reset_to)(jnp.float32(yaw), jax.random.PRNGKey(seed))
+    ex = expert.init()
+    qpos = [np.asarray(state.env_state.data.qpos)]
+    for _ in range(max_steps):
+        action, ex = act(ex, state)
+        state = step(state, action)
+        qpos.append(np.asarray(state.env_state.data.qpos))
+        if bool(state.done):
+            break
+    return np.stack(qpos)
+
+
+def render_frames(
+    model: mujoco.MjModel, qpos: np.ndarray, width: int = 480, height: int = 360
+) -> list[np.ndarray]:
+    """RGB frames `[H, W, 3]` of each stored state, seen from above the start room."""
+    data = mujoco.MjData(model)
+    camera = mujoco.MjvCamera()
+    camera.lookat[:] = (-0.5, 0.0, 0.4)
+    camera.distance, camera.azimuth, camera.elevation = 6.5, -135.0, -50.0
+    frames = []
+    with mujoco.Renderer(model, height, width) as renderer:
+        for q in qpos:
+            data.qpos[:] = q
+            mujoco.mj_forward(model, data)
+            renderer.update_scene(data, camera)
+            frames.append(renderer.render().copy())
+    return frames
+
+
+def ffmpeg_path() -> str:
+    """An ffmpeg binary: the one on PATH, else the imageio-ffmpeg wheel's."""
+    found = shutil.which("ffmpeg")
+    if found:
+        return found
+    try:
+        import imageio_ffmpeg
+    except ImportError as err:
+        raise RuntimeError("MP4 needs ffmpeg on PATH or `pip install imageio-ffmpeg`") from err
+    return imageio_ffmpeg.get_ffmpeg_exe()
+
+
+def write_mp4(frames: Sequence[np.ndarray], path: str | Path, fps: int = FPS) -> Path:
+    """Encodes frames to an H.264 MP4 with mediapy."""
+    import mediapy
+
+    mediapy.set_ffmpeg(ffmpeg_path())
+    path = Path(path)
+    mediapy.write_video(path, np.stack(frames), fps=fps)
+    return path
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description="Render the scripted expert to MP4.")
+    parser.add_argument("--out", default="door_expert.mp4")
+    parser.add_argument("--yaw", type=float, default=1.0, help="start yaw (rad)")
+    parser.add_argument("--width", type=int, default=480)
+    parser.add_argument("--height", type=int, default=360)
+    parser.add_argument("--frame", default=None, help="also save this step's frame as PNG")
+    args = parser.parse_args(argv)
+
+    from hrl4in_jax.envs.door import DoorEnv, ScriptedExpert
+
+    env = DoorEnv()
+    qpos = rollout_qpos(env, ScriptedExpert(env), args.yaw)
+    frames = render_frames(env.model, qpos, args.width, args.height)
+    print(f"wrote {write_mp4(frames, args.out)} ({len(frames)} frames)")
+    if args.frame is not None:
+        import mediapy
+
+        mediapy.write_image(args.frame, frames[min(len(frames) - 1, 110)])
+
+
+if __name__ == "__main__":
+    main()
