@@ -9,6 +9,9 @@ import pytest
 
 from hrl4in_jax.run.checkpoints import CheckpointError, Checkpoints
 
+# orbax's async readers of a failed restore are collected later, with an ignored exception
+pytestmark = pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+
 
 def state(offset: float):
     return {
@@ -58,7 +61,6 @@ def test_missing_checkpoint_is_a_one_line_error(tmp_path):
         ckpt.restore(ABSTRACT, step=5)
 
 
-@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # orbax's readers
 def test_corrupt_checkpoint_is_a_one_line_error(tmp_path):
     ckpt = Checkpoints(tmp_path / "ckpt", keep=1)
     ckpt.save(3, state(3.0), 0.0, 0.0)
