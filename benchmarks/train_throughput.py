@@ -1,19 +1,24 @@
-"""Full flat-PPO training throughput on the ToyEnv: env steps/s of rollout + GAE + PPO update.
+"""Full training throughput on the ToyEnv (flat PPO or HRL4IN): env steps/s of rollout + GAE +
+PPO update.
 
 One JSON line per (gru, num_envs) point: device, jax_version, num_envs, num_steps, gru, seeds,
 epochs, minibatches, env_steps_per_s, compile_s, and the network's FLOPs per env step (forward
 in the rollout, plus the bootstrap forward on the final observation, plus forward + backward ≈
 3 forwards per epoch in the update) → achieved FLOP/s (and the fraction of `--peak-tflops`).
+HRL4IN (`--algo hrl4in`, toy-hrl4in's settings with GRU/envs/steps from the flags) counts both
+levels: the HL runs (and is replayed) at every step, plus its value of the final observation.
 Seeds are vmapped in one program, as the trainer runs them.
 
     JAX_PLATFORMS=cpu python benchmarks/train_throughput.py --envs 64 256 --gru 128 512
     python benchmarks/train_throughput.py --envs 1024 4096 16384 --peak-tflops 989
     JAX_PLATFORMS=cpu python benchmarks/train_throughput.py --reference  # issue 4's CPU setup
+    JAX_PLATFORMS=cpu python benchmarks/train_throughput.py --reference --algo hrl4in
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 
@@ -21,31 +26,61 @@ import jax
 import jax.numpy as jnp
 
 from hrl4in_jax.config import EnvConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.api import run_updates
 from hrl4in_jax.learners.env_factory import make_env, make_network
-from hrl4in_jax.learners.ppo import make_train
+from hrl4in_jax.presets import PRESETS
+from hrl4in_jax.rl import options
+from hrl4in_jax.rl.hrl_rollout import ll_observation
+from hrl4in_jax.train import make_learner
 
 
-def forward_flops_per_env(config: TrainConfig) -> float:
+def forward_flops_per_env(model, obs: dict) -> float:
     """XLA's FLOP count of one actor-critic step for one env (no loops, so it is exact)."""
-    env = make_env(config.env)
-    model = make_network(env.action_spec, config.network)
-    state = jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), 1))
     hidden, reset = model.initial_hidden(1), jnp.ones((1,), bool)
-    params = model.init(jax.random.PRNGKey(0), hidden, state.obs, reset)
-    cost = jax.jit(model.apply).lower(params, hidden, state.obs, reset).compile().cost_analysis()
+    params = model.init(jax.random.PRNGKey(0), hidden, obs, reset)
+    cost = jax.jit(model.apply).lower(params, hidden, obs, reset).compile().cost_analysis()
     cost = cost[0] if isinstance(cost, list) else cost
     return float(cost["flops"])
 
 
 def flops_per_env_step(config: TrainConfig) -> float:
-    forward = forward_flops_per_env(config)
-    rollout = 1 if config.env.timeout_terminal else 2  # + the critic on the final observation
-    return forward * (rollout + 3 * config.ppo.update_epochs)
+    env = make_env(config.env)
+    obs = jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), 1)).obs
+    update = 3 * config.ppo.update_epochs  # forward + backward per epoch
+    bootstrap = 0 if config.env.timeout_terminal else 1  # the critic on the final observation
+    if config.algo == "ppo":
+        forward = forward_flops_per_env(make_network(env.action_spec, config.network), obs)
+        return forward * (1 + bootstrap + update)
+    setup = hrl4in.make_setup(config)
+    space = setup.space
+    extra = options.ll_inputs(space, options.no_options(1, space.dim), space.achieved(obs))
+    hl = forward_flops_per_env(setup.hl_model, obs)
+    ll = forward_flops_per_env(setup.ll_model, ll_observation(obs, extra))
+    return hl * (1 + bootstrap + 3 * config.hrl.hl.update_epochs) + ll * (1 + update)
+
+
+def bench_config(algo: str, gru: int, num_envs: int, args) -> TrainConfig:
+    """Flat PPO from the flags; HRL4IN from toy-hrl4in with the flags' sizes and SGD shape."""
+    size = dict(num_envs=num_envs, num_steps=args.num_steps, num_seeds=args.num_seeds)
+    size["total_env_steps"] = num_envs * args.num_steps * 1000
+    sgd = dict(update_epochs=args.epochs, num_minibatches=args.minibatches)
+    if algo == "ppo":
+        return TrainConfig(
+            env=EnvConfig(), network=NetworkConfig(gru_size=gru), ppo=PPOConfig(**sgd), **size
+        )
+    base = PRESETS["toy-hrl4in"].config
+    return dataclasses.replace(
+        base,
+        network=dataclasses.replace(base.network, gru_size=gru),
+        ppo=dataclasses.replace(base.ppo, **sgd),
+        hrl=dataclasses.replace(base.hrl, hl=dataclasses.replace(base.hrl.hl, **sgd)),
+        **size,
+    )
 
 
 def measure(config: TrainConfig, updates_per_call: int, min_seconds: float) -> dict:
-    learner = make_train(config)
+    learner = make_learner(config)
     seeds = config.num_seeds
     keys = jax.random.split(jax.random.PRNGKey(config.seed), seeds)
     chunk = jax.jit(
@@ -70,6 +105,7 @@ def measure(config: TrainConfig, updates_per_call: int, min_seconds: float) -> d
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--algo", choices=("ppo", "hrl4in"), default="ppo")
     parser.add_argument("--envs", type=int, nargs="+", default=[64, 256])
     parser.add_argument("--gru", type=int, nargs="+", default=[128, 512])
     parser.add_argument("--num-steps", type=int, default=256)
@@ -90,15 +126,7 @@ def main() -> None:
         args.epochs, args.minibatches, args.updates_per_call = 4, 32, 1
     for gru in args.gru:
         for num_envs in args.envs:
-            config = TrainConfig(
-                env=EnvConfig(),
-                network=NetworkConfig(gru_size=gru),
-                ppo=PPOConfig(update_epochs=args.epochs, num_minibatches=args.minibatches),
-                num_envs=num_envs,
-                num_steps=args.num_steps,
-                total_env_steps=num_envs * args.num_steps * 1000,
-                num_seeds=args.num_seeds,
-            )
+            config = bench_config(args.algo, gru, num_envs, args)
             result = measure(config, args.updates_per_call, args.min_seconds)
             flops = flops_per_env_step(config)
             achieved = flops * result["env_steps_per_s"]
@@ -106,6 +134,7 @@ def main() -> None:
                 "device": jax.devices()[0].device_kind,
                 "platform": jax.devices()[0].platform,
                 "jax_version": jax.__version__,
+                "algo": args.algo,
                 "num_envs": num_envs,
                 "num_steps": args.num_steps,
                 "gru": gru,

@@ -10,7 +10,7 @@ from hrl4in_jax.config import EnvConfig, HRLConfig, NetworkConfig, PPOConfig, Tr
 from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.api import run_updates
 from hrl4in_jax.nn.actor_critic import unroll
-from hrl4in_jax.rl.hrl_rollout import collect_hrl, ll_observation, unroll_hl
+from hrl4in_jax.rl.hrl_rollout import collect_hrl, ll_observation
 
 SMALL = TrainConfig(
     algo="hrl4in",
@@ -76,7 +76,7 @@ def test_log_probs_are_of_the_unmasked_samples_and_replay_matches(run):
     # Some stored LL actions command a component that the selector masked out.
     masked = np.asarray(traj.ll_extra["action_mask"]) == 0
     assert np.any((np.asarray(traj.ll_action) != 0) & masked)
-    hl_dist, hl_value = unroll_hl(
+    _, hl_dist, hl_value = unroll(
         setup.hl_model,
         ts0.hl_params,
         ts0.carry.hl_hidden,

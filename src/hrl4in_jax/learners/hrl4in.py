@@ -18,9 +18,8 @@ from hrl4in_jax.config import NetworkConfig, PPOConfig, TrainConfig
 from hrl4in_jax.envs.core import SubgoalSpace
 from hrl4in_jax.learners.api import Learner, Metrics
 from hrl4in_jax.learners.env_factory import make_env, make_network
-from hrl4in_jax.learners.ppo import _all_finite as all_finite
-from hrl4in_jax.learners.ppo import episode_metrics, linear_decay
-from hrl4in_jax.nn.actor_critic import ActorCritic, unroll
+from hrl4in_jax.learners.ppo import all_finite, episode_metrics, linear_decay
+from hrl4in_jax.nn.actor_critic import ActorCritic
 from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead, ProductHead
 from hrl4in_jax.rl import options as opts
 from hrl4in_jax.rl.gae import gae
@@ -30,10 +29,9 @@ from hrl4in_jax.rl.hrl_rollout import (
     HRLTransition,
     collect_hrl,
     ll_observation,
-    unroll_hl,
 )
 from hrl4in_jax.rl.option_gae import option_gae
-from hrl4in_jax.rl.ppo_loss import ppo_objective
+from hrl4in_jax.rl.ppo_loss import recurrent_ppo_loss
 from hrl4in_jax.rl.ppo_update import make_optimizer, ppo_epochs
 
 
@@ -177,15 +175,17 @@ def make_train(config: TrainConfig) -> Learner:
         def loss_fn(params, hidden0, mb):
             seq, adv, ret = mb  # leaves [T, B, ...]
             obs = ll_observation(seq.obs, seq.ll_extra)
-            _, dist, value = unroll(setup.ll_model, params, hidden0, obs, seq.decision)
-            return ppo_objective(
-                dist.log_prob(seq.ll_action),
+            return recurrent_ppo_loss(
+                setup.ll_model,
+                params,
+                hidden0,
+                obs,
+                seq.decision,
+                seq.ll_action,
                 seq.ll_log_prob,
-                adv,
-                value,
                 seq.ll_value,
+                adv,
                 ret,
-                dist.entropy(),
                 clip_eps=clip_eps,
                 vf_coef=ppo.vf_coef,
                 ent_coef=ppo.ent_coef,
@@ -226,21 +226,22 @@ def make_train(config: TrainConfig) -> Learner:
 
         def loss_fn(params, hidden0, mb):
             seq, adv, ret = mb  # leaves [T, B, ...]
-            dist, value = unroll_hl(
-                setup.hl_model, params, hidden0, seq.obs, seq.episode_start, seq.decision
-            )
-            return ppo_objective(
-                dist.log_prob(seq.hl_action),
+            return recurrent_ppo_loss(
+                setup.hl_model,
+                params,
+                hidden0,
+                seq.obs,
+                seq.episode_start,
+                seq.hl_action,
                 seq.hl_log_prob,
-                adv,
-                value,
                 seq.hl_value,
+                adv,
                 ret,
-                dist.entropy(),
                 clip_eps=clip_eps,
                 vf_coef=ppo.vf_coef,
                 ent_coef=ppo.ent_coef,
                 mask=seq.decision,
+                keep=seq.decision,
             )
 
         return _epochs(

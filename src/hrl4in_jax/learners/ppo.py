@@ -49,7 +49,8 @@ def episode_metrics(metrics: dict[str, jax.Array]) -> Metrics:
     }
 
 
-def _all_finite(tree: Any) -> jax.Array:
+def all_finite(tree: Any) -> jax.Array:
+    """True when every leaf of `tree` is finite (the non-finite guard of the metrics)."""
     return jnp.all(jnp.stack([jnp.all(jnp.isfinite(x)) for x in jax.tree.leaves(tree)]))
 
 
@@ -164,7 +165,7 @@ def _update_metrics(
     metrics = {k: jnp.mean(v) for k, v in sgd.items() if k != "ratio_max_dev"}
     metrics["ratio_max_dev"] = jnp.max(sgd["ratio_max_dev"])
     metrics["ratio_dev_first"] = sgd["ratio_max_dev"][0, 0]  # 0: replay matches the rollout
-    finite = _all_finite(sgd) & _all_finite(ts.params)
+    finite = all_finite(sgd) & all_finite(ts.params)
     metrics.update(
         episode_metrics(traj.metrics),
         env_steps=ts.update * steps_per_update,

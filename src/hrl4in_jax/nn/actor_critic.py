@@ -28,23 +28,26 @@ class GRU(nn.Module):
 
     Same equations as `torch.nn.GRU`: r, z gates, n = tanh(W_n x + r ⊙ (U_n h + b_n)),
     h' = (1 − z) ⊙ n + z ⊙ h. The input projection of all steps is one matmul outside the time
-    scan, so only `h @ U` is sequential.
-    `__call__(hidden [B, G], x [T, B, D], reset [T, B]) -> (hidden [B, G], outputs [T, B, G])`.
+    scan, so only `h @ U` is sequential. Where `keep` is false the step's output is computed
+    but the carried state stays as it was (the HL, whose state moves only at decisions).
+    `__call__(hidden [B, G], x [T, B, D], reset [T, B], keep [T, B] | None)
+    -> (hidden [B, G], outputs [T, B, G])`.
     """
 
     features: int
 
     @nn.compact
     def __call__(
-        self, hidden: jax.Array, x: jax.Array, reset: jax.Array
+        self, hidden: jax.Array, x: jax.Array, reset: jax.Array, keep: jax.Array | None = None
     ) -> tuple[jax.Array, jax.Array]:
         g = self.features
+        keep = jnp.ones_like(reset) if keep is None else keep
         gx = _dense(3 * g, "input")(x)  # [T, B, 3G]
         kernel = self.param("hidden_kernel", _orthogonal(1.0), (g, 3 * g))
         bias = self.param("hidden_bias", _zeros, (3 * g,))
 
         def step(h, inputs):
-            gx_t, reset_t = inputs
+            gx_t, reset_t, keep_t = inputs
             h = jnp.where(reset_t[:, None], jnp.zeros_like(h), h)
             gh = h @ kernel + bias  # [B, 3G]
             xr, xz, xn = jnp.split(gx_t, 3, axis=-1)
@@ -52,10 +55,10 @@ class GRU(nn.Module):
             r = jax.nn.sigmoid(xr + hr)
             z = jax.nn.sigmoid(xz + hz)
             n = jnp.tanh(xn + r * hn)
-            h = (1.0 - z) * n + z * h
-            return h, h
+            out = (1.0 - z) * n + z * h
+            return jnp.where(keep_t[:, None], out, h), out
 
-        return jax.lax.scan(step, hidden, (gx, reset))
+        return jax.lax.scan(step, hidden, (gx, reset, keep))
 
 
 class SpatialEncoder(nn.Module):
@@ -90,7 +93,8 @@ class ActorCritic(nn.Module):
     A sequence (replay): `(hidden [B, G], obs {k: [T, B, ...]}, reset [T, B]) -> (hidden at the
     end, dist with leaves [T, B, ...], value [T, B])`; the encoders, the GRU's input projection
     and the heads then run on all T·B entries at once. `head` is any module mapping the GRU
-    output to a distribution (see `heads`).
+    output to a distribution (see `heads`). An optional `keep` (shaped like `reset`) leaves the
+    returned/carried state unchanged where false (see `GRU`).
     """
 
     head: nn.Module
@@ -102,11 +106,15 @@ class ActorCritic(nn.Module):
 
     @nn.compact
     def __call__(
-        self, hidden: jax.Array, obs: dict[str, jax.Array], reset: jax.Array
+        self,
+        hidden: jax.Array,
+        obs: dict[str, jax.Array],
+        reset: jax.Array,
+        keep: jax.Array | None = None,
     ) -> tuple[jax.Array, Any, jax.Array]:
         sequence = reset.ndim == 2
         if not sequence:  # one step is a sequence of length 1
-            obs, reset = jax.tree.map(lambda x: x[None], (obs, reset))
+            obs, reset, keep = jax.tree.map(lambda x: x[None], (obs, reset, keep))
         lead = reset.shape  # [T, B]
         flat = {k: v.reshape(lead[0] * lead[1], *v.shape[2:]) for k, v in obs.items()}
         vector, spatial = split_observations(flat)
@@ -124,7 +132,7 @@ class ActorCritic(nn.Module):
             )
             features.append(encoder(flat[k].astype(jnp.float32)))
         x = jnp.concatenate(features, axis=-1).reshape(*lead, -1)  # [T, B, F]
-        hidden, out = GRU(self.gru_size, name="gru")(hidden, x, reset)  # out [T, B, G]
+        hidden, out = GRU(self.gru_size, name="gru")(hidden, x, reset, keep)  # out [T, B, G]
         if not sequence:
             out = out[0]
         value = _dense(1, "value")(out)[..., 0]
@@ -157,10 +165,11 @@ def unroll(
     hidden: jax.Array,
     obs: dict[str, jax.Array],
     reset: jax.Array,
+    keep: jax.Array | None = None,
 ) -> tuple[jax.Array, Any, jax.Array]:
     """Replays whole sequences: `obs {k: [T, B, ...]}`, `reset [T, B]` from `hidden [B, G]`.
 
     Returns the final hidden state, the per-step distributions (leaves `[T, B, ...]`) and the
     values `[T, B]`: what stepping `model` one step at a time gives (to float rounding).
     """
-    return model.apply(params, hidden, obs, reset)
+    return model.apply(params, hidden, obs, reset, keep)

@@ -119,12 +119,11 @@ def act_hrl(
     space = setup.space
     obs = c.env_state.obs
     x = space.achieved(obs)
-    hl_hidden_new, hl_dist, hl_value = setup.hl_model.apply(
-        hl_params, c.hl_hidden, obs, c.episode_start
+    decision = c.options.need_decision
+    hl_hidden, hl_dist, hl_value = setup.hl_model.apply(
+        hl_params, c.hl_hidden, obs, c.episode_start, decision
     )
     hl_action = choose(hl_dist, hl_key, greedy)
-    decision = c.options.need_decision
-    hl_hidden = jnp.where(decision[:, None], hl_hidden_new, c.hl_hidden)
     options = opts.start(space, c.options, x, hl_action[0], hl_selector(setup, hl_action))
 
     extra = opts.ll_inputs(space, options, x)
@@ -207,22 +206,3 @@ def collect_hrl(
         return new_carry, transition
 
     return jax.lax.scan(step, carry, None, length=num_steps)
-
-
-def unroll_hl(
-    model: ActorCritic,
-    params: Any,
-    hidden: jax.Array,
-    obs: dict[str, jax.Array],
-    episode_start: jax.Array,
-    decision: jax.Array,
-) -> tuple[Any, jax.Array]:
-    """Replays the HL as it ran: its state moves only at decisions.  Leaves `[T, N, ...]`."""
-
-    def step(h, inputs):
-        o, start_, dec = inputs
-        h_new, dist, value = model.apply(params, h, o, start_)
-        return jnp.where(dec[:, None], h_new, h), (dist, value)
-
-    _, (dist, value) = jax.lax.scan(step, hidden, (obs, episode_start, decision))
-    return dist, value

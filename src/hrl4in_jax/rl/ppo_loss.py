@@ -96,9 +96,11 @@ def recurrent_ppo_loss(
     vf_coef: float,
     ent_coef: float,
     mask: jax.Array | None = None,
+    keep: jax.Array | None = None,
 ) -> tuple[jax.Array, dict[str, jax.Array]]:
-    """`ppo_objective` of sequences `[T, B, ...]` replayed from `hidden0 [B, G]` (see `unroll`)."""
-    _, dist, value = unroll(model, params, hidden0, obs, reset)
+    """`ppo_objective` of sequences `[T, B, ...]` replayed from `hidden0 [B, G]` (see `unroll`;
+    `keep` gates the recurrent state as in the rollout, `mask` the entries that count)."""
+    _, dist, value = unroll(model, params, hidden0, obs, reset, keep)
     return ppo_objective(
         dist.log_prob(action),
         old_log_prob,
