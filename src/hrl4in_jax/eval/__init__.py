@@ -9,6 +9,7 @@ for the toy embodiment heatmap.
 from hrl4in_jax.eval.batch import (
     evaluate_learned,
     evaluate_policy,
+    evaluate_run,
     evaluate_toy_all_starts,
     evaluation_env,
     selectors,
@@ -27,6 +28,7 @@ __all__ = [
     "callable_policy",
     "evaluate_learned",
     "evaluate_policy",
+    "evaluate_run",
     "evaluate_toy_all_starts",
     "evaluation_env",
     "learned_policy",
