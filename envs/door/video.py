@@ -44,8 +44,8 @@ def render_frames(
     """RGB frames `[H, W, 3]` of each stored state, seen from above the start room."""
     data = mujoco.MjData(model)
     camera = mujoco.MjvCamera()
-    camera.lookat[:] = (-0.5, 0.0, 0.4)
-    camera.distance, camera.azimuth, camera.elevation = 6.5, -135.0, -50.0
+    camera.lookat[:] = (-0.8, 0.0, 0.3)
+    camera.distance, camera.azimuth, camera.elevation = 6.0, 30.0, -55.0
     frames = []
     with mujoco.Renderer(model, height, width) as renderer:
         for q in qpos:
