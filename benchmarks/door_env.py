@@ -1,0 +1,131 @@
+"""Door env throughput (env steps/s vs batch, with and without depth) and substep stability.
+
+Each env step is 0.1 s of world time (all physics substeps). Prints one JSON line per
+measurement. Throughput: `jit(vmap(step))` inside a `lax.scan` of `--steps` steps with random
+commands; compile_s is the first call (trace + compile + one run). Stability (`--stability`,
+CPU MuJoCo): drift of the base and end-effector after 4 s of the same commands with 4, 5, 10
+substeps against a 20-substep (0.005 s) reference.
+
+    python benchmarks/door_env.py --batches 1 2 4 --depths 0 16 --steps 20
+    python benchmarks/door_env.py --batches 1024 4096 16384 65536 --depths 0 16 32 64
+    python benchmarks/door_env.py --stability
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import jax
+import mujoco
+import numpy as np
+
+from hrl4in_jax import mjcf
+from hrl4in_jax.envs.door import DoorEnv
+from hrl4in_jax.envs.door import constants as C
+
+
+def _emit(**record) -> None:
+    print(json.dumps(record), flush=True)
+
+
+def throughput(batch: int, depth: int, steps: int, repeats: int) -> dict:
+    env = DoorEnv(depth_resolution=depth or None)
+    step = jax.vmap(env.step)
+
+    @jax.jit
+    def rollout(states, key):
+        def body(carry, k):
+            actions = jax.random.uniform(k, (batch, 7), minval=-1.0, maxval=1.0)
+            return step(carry, actions), None
+
+        states, _ = jax.lax.scan(body, states, jax.random.split(key, steps))
+        return states
+
+    keys = jax.random.split(jax.random.PRNGKey(0), batch)
+    states = jax.block_until_ready(jax.jit(jax.vmap(env.reset))(keys))
+    start = time.perf_counter()
+    states = jax.block_until_ready(rollout(states, jax.random.PRNGKey(1)))
+    compile_s = time.perf_counter() - start
+    best = float("inf")
+    for r in range(repeats):
+        start = time.perf_counter()
+        states = jax.block_until_ready(rollout(states, jax.random.PRNGKey(2 + r)))
+        best = min(best, time.perf_counter() - start)
+    return {
+        "device": str(jax.devices()[0].device_kind),
+        "jax_version": jax.__version__,
+        "batch": batch,
+        "depth": depth,
+        "steps": steps,
+        "substeps": env.substeps,
+        "steps_per_s": batch * steps / best,
+        "physics_steps_per_s": batch * steps * env.substeps / best,
+        "compile_s": compile_s,
+    }
+
+
+def stability(seconds: float = 4.0) -> list[dict]:
+    """Base and EE drift vs a 0.005 s reference under the same commands (CPU MuJoCo)."""
+    env = DoorEnv()
+    ids = env.ids
+    n_steps = int(round(seconds / C.CONTROL_DT_S))
+    t = np.arange(n_steps)[:, None] * C.CONTROL_DT_S
+    actions = 0.6 * np.sin(0.8 * t + np.arange(7)[None, :])
+
+    def run(substeps: int):
+        model = mujoco.MjModel.from_xml_path(str(mjcf.path(C.WORLD_XML)))
+        model.opt.timestep = C.CONTROL_DT_S / substeps
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, ids.home_key)
+        start = time.perf_counter()
+        for action in actions:
+            wheel = action[:2] * C.WHEEL_MAX_RAD_S
+            forward = C.WHEEL_RADIUS_M * (wheel[0] + wheel[1]) / 2.0
+            yaw_rate = C.WHEEL_RADIUS_M * (wheel[1] - wheel[0]) / C.AXLE_TRACK_M
+            for _ in range(substeps):
+                yaw = data.qpos[ids.base_qpos[2]]
+                data.ctrl[ids.base_act] = [forward * np.cos(yaw), forward * np.sin(yaw), yaw_rate]
+                data.ctrl[ids.arm_act] = action[2:] * np.asarray(C.ARM_MAX_RAD_S)
+                mujoco.mj_step(model, data)
+        wall = time.perf_counter() - start
+        return data.qpos[ids.base_qpos[:2]].copy(), data.site_xpos[ids.ee_site].copy(), wall
+
+    ref_base, ref_ee, _ = run(20)
+    records = []
+    for substeps in (4, 5, 10):
+        base, ee, wall = run(substeps)
+        records.append(
+            {
+                "mode": "stability",
+                "substeps": substeps,
+                "timestep_s": C.CONTROL_DT_S / substeps,
+                "seconds": seconds,
+                "base_drift_m": float(np.linalg.norm(base - ref_base)),
+                "ee_drift_m": float(np.linalg.norm(ee - ref_ee)),
+                "cpu_env_steps_per_s": n_steps / wall,
+            }
+        )
+    return records
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--batches", type=int, nargs="+", default=[1, 2, 4])
+    parser.add_argument("--depths", type=int, nargs="+", default=[0], help="0 = no depth")
+    parser.add_argument("--steps", type=int, default=20, help="env steps per timed scan")
+    parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--stability", action="store_true")
+    args = parser.parse_args()
+    if args.stability:
+        for record in stability():
+            _emit(**record)
+        return
+    for depth in args.depths:
+        for batch in args.batches:
+            _emit(**throughput(batch, depth, args.steps, args.repeats))
+
+
+if __name__ == "__main__":
+    main()
