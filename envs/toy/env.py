@@ -11,6 +11,7 @@ from hrl4in_jax.envs.toy.rules import ToyState
 
 ACTION_NVEC = (4, 3)  # (base, arm)
 MAX_STEPS = 500
+SHAPING_PER_CELL = 0.1  # shaped reward per cell (or door state) of progress
 
 
 class ToyEnv(Env):
@@ -18,13 +19,18 @@ class ToyEnv(Env):
 
     Inside jit, out-of-range action components are clipped to their range; `checked_step`
     (or `validate`) raises instead. `global_map=True` adds the paper's 11×11×4 map observation.
+    `shaped_reward=True` adds the potential-based shaping the authors' env offers (off there and
+    here by default): 0.1 per cell or door state of progress along agent→door→target.
     """
 
-    def __init__(self, max_steps: int = MAX_STEPS, global_map: bool = False):
+    def __init__(
+        self, max_steps: int = MAX_STEPS, global_map: bool = False, shaped_reward: bool = False
+    ):
         if max_steps < 1:
             raise ValueError(f"max_steps: expected a positive integer, got {max_steps}")
         self.max_steps = int(max_steps)
         self.global_map = bool(global_map)
+        self.shaped_reward = bool(shaped_reward)
 
     @property
     def observation_spec(self) -> dict[str, Box]:
@@ -73,10 +79,14 @@ class ToyEnv(Env):
         s = rules.transition(state.env_state, action)
         success = rules.at_target(s)
         truncated = ~success & (s.step_count >= self.max_steps)
+        reward = rules.reward(s, action)
+        if self.shaped_reward:
+            progress = rules.potential(state.env_state) - rules.potential(s)
+            reward = reward + SHAPING_PER_CELL * progress
         return state.replace(
             env_state=s,
             obs=self.observe(s),
-            reward=rules.reward(s, action),
+            reward=reward,
             terminated=success,
             truncated=truncated,
             metrics={"success": success, "energy": rules.energy(action)},

@@ -33,10 +33,16 @@ def nearby_start_table(start_radius: int) -> np.ndarray:
 class NearbyToyEnv(ToyEnv):
     """`ToyEnv` whose resets sample uniformly among the nearby starts of `nearby_start_table`."""
 
-    def __init__(self, start_radius: int, max_steps: int = MAX_STEPS, global_map: bool = False):
+    def __init__(
+        self,
+        start_radius: int,
+        max_steps: int = MAX_STEPS,
+        global_map: bool = False,
+        shaped_reward: bool = False,
+    ):
         if not isinstance(start_radius, int) or start_radius < 1:
             raise ValueError(f"start_radius: expected a positive integer, got {start_radius!r}")
-        super().__init__(max_steps=max_steps, global_map=global_map)
+        super().__init__(max_steps, global_map, shaped_reward)
         self.start_radius = start_radius
         self._starts = jnp.asarray(nearby_start_table(start_radius))
 

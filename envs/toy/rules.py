@@ -88,6 +88,19 @@ def reward(s: ToyState, action: jax.Array) -> jax.Array:
     )
 
 
+def potential(s: ToyState) -> jax.Array:
+    """Cells (and door states) still to go, the authors' shaping potential: in the left room
+    agent→door + door states to open + door→target, L1; elsewhere agent→target, L1."""
+    l1 = lambda r0, c0, r1, c1: jnp.abs(r0 - r1) + jnp.abs(c0 - c1)
+    left = (
+        l1(s.row, s.col, layout.DOOR_ROW, layout.DOOR_COL)
+        + (layout.DOOR_OPEN - s.door)
+        + l1(layout.DOOR_ROW, layout.DOOR_COL, s.target_row, s.target_col)
+    )
+    right = l1(s.row, s.col, s.target_row, s.target_col)
+    return jnp.where(s.col < layout.WALL_COL, left, right).astype(jnp.float32)
+
+
 def _norm_pos(x: jax.Array) -> jax.Array:
     """Grid coordinate in [0, 10] → [−1, 1].
 

@@ -24,6 +24,8 @@ class EnvConfig:
     """Toy: add the paper's 11×11×4 map observation (fed to a conv encoder)."""
     timeout_terminal: bool = False
     """Treat the time limit as terminal (the authors' code) instead of bootstrapping on it."""
+    shaped_reward: bool = False
+    """Toy: add the authors' optional potential-based shaping (0.1 per cell of progress)."""
     start_radius: int = 0
     """Toy, reduced task: start 1 … r cells from the target, in its room (0: the paper's starts)."""
 

@@ -22,9 +22,10 @@ from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead
 
 
 def _toy(config: EnvConfig) -> Env:
+    options = (config.max_steps, config.global_map, config.shaped_reward)
     if config.start_radius:
-        return NearbyToyEnv(config.start_radius, config.max_steps, config.global_map)
-    return ToyEnv(config.max_steps, config.global_map)
+        return NearbyToyEnv(config.start_radius, *options)
+    return ToyEnv(*options)
 
 
 ENV_BUILDERS: dict[str, Callable[[EnvConfig], Env]] = {"toy": _toy}
