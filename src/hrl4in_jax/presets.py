@@ -101,6 +101,28 @@ PRESETS: dict[str, Preset] = {
             chunk_updates=20,
         ),
     ),
+    # The no-argument default: HRL4IN that learns the full toy task in minutes on a laptop CPU.
+    # Small networks, the authors' LL settings with an HL lr of 1e-4 (1e-5 is too slow for this
+    # budget), the time limit terminal as in their code, and their optional potential shaping
+    # on: without it the first successes come too rarely for a CPU-sized run.
+    "toy-hrl4in-quick": Preset(
+        "HRL4IN on the toy env, small GRU, shaped reward; a few minutes on a laptop CPU",
+        TrainConfig(
+            algo="hrl4in",
+            env=EnvConfig(timeout_terminal=True, shaped_reward=True),
+            network=NetworkConfig(hidden_size=64, gru_size=64),
+            ppo=PPOConfig(
+                lr=1e-3, clip_eps=0.1, anneal_clip=True, ent_coef=0.03, num_minibatches=4
+            ),
+            hrl=HRLConfig(
+                hl=PPOConfig(lr=1e-4, gamma=0.999, clip_eps=0.1, ent_coef=0.03, num_minibatches=4),
+            ),
+            num_envs=32,
+            num_steps=128,
+            total_env_steps=4_096_000,
+            chunk_updates=20,
+        ),
+    ),
 }
 
-DEFAULT_PRESET = "toy-quick"
+DEFAULT_PRESET = "toy-hrl4in-quick"

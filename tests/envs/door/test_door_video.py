@@ -35,4 +35,7 @@ def test_renders_frames_offscreen():
         if "rendered" in run.stdout:
             return
         tried.append(f"{backend}: {run.stderr.strip().splitlines()[-1:]}")
-    pytest.skip(f"no OpenGL backend for offscreen rendering ({'; '.join(tried)})")
+    reason = f"no OpenGL backend for offscreen rendering ({'; '.join(tried)})"
+    if os.environ.get("CI"):  # .ci/run installs OSMesa, so there it must render
+        pytest.fail(reason)
+    pytest.skip(reason)
