@@ -14,11 +14,11 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from hrl4in_jax.config import NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.config import NetworkConfig, TrainConfig
 from hrl4in_jax.envs.core import SubgoalSpace
 from hrl4in_jax.learners.api import Learner, Metrics
 from hrl4in_jax.learners.env_factory import make_env, make_network
-from hrl4in_jax.learners.ppo import all_finite, episode_metrics, linear_decay
+from hrl4in_jax.learners.ppo import all_finite, episode_metrics
 from hrl4in_jax.nn.actor_critic import ActorCritic
 from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead, ProductHead
 from hrl4in_jax.rl import options as opts
@@ -30,9 +30,9 @@ from hrl4in_jax.rl.hrl_rollout import (
     collect_hrl,
     ll_observation,
 )
+from hrl4in_jax.rl.learner_update import Sequences, ppo_learner_update, sgd_summary
 from hrl4in_jax.rl.option_gae import option_gae
-from hrl4in_jax.rl.ppo_loss import recurrent_ppo_loss
-from hrl4in_jax.rl.ppo_update import make_optimizer, ppo_epochs
+from hrl4in_jax.rl.ppo_update import make_optimizer
 
 
 @struct.dataclass
@@ -170,38 +170,26 @@ def make_train(config: TrainConfig) -> Learner:
             lam=ppo.gae_lambda,
             timeout_terminal=True,
         )
-        clip_eps = linear_decay(ppo.clip_eps, ts.update, num_updates, ppo.anneal_clip)
-
-        def loss_fn(params, hidden0, mb):
-            seq, adv, ret = mb  # leaves [T, B, ...]
-            obs = ll_observation(seq.obs, seq.ll_extra)
-            return recurrent_ppo_loss(
-                setup.ll_model,
-                params,
-                hidden0,
-                obs,
-                seq.decision,
-                seq.ll_action,
-                seq.ll_log_prob,
-                seq.ll_value,
-                adv,
-                ret,
-                clip_eps=clip_eps,
-                vf_coef=ppo.vf_coef,
-                ent_coef=ppo.ent_coef,
-            )
-
-        return _epochs(
+        seqs = Sequences(
+            ll_observation(traj.obs, traj.ll_extra),
+            traj.decision,  # the LL starts afresh with every option
+            traj.ll_action,
+            traj.ll_log_prob,
+            traj.ll_value,
+            advantages,
+            returns,
+        )
+        return ppo_learner_update(
             ppo,
-            key,
+            setup.ll_model,
+            ll_opt,
             ts.ll_params,
             ts.ll_opt_state,
-            ll_opt,
-            loss_fn,
             start.ll_hidden,
-            (traj, advantages, returns),
-            ts.update,
-            clip_eps,
+            seqs,
+            key=key,
+            update=ts.update,
+            num_updates=num_updates,
         )
 
     def _update_hl(setup, config, ts, start, carry, traj, key):
@@ -222,67 +210,29 @@ def make_train(config: TrainConfig) -> Learner:
             smdp=hrl.hl_return == "smdp",
             timeout_terminal=config.env.timeout_terminal,
         )
-        clip_eps = linear_decay(ppo.clip_eps, ts.update, num_updates, ppo.anneal_clip)
-
-        def loss_fn(params, hidden0, mb):
-            seq, adv, ret = mb  # leaves [T, B, ...]
-            return recurrent_ppo_loss(
-                setup.hl_model,
-                params,
-                hidden0,
-                seq.obs,
-                seq.episode_start,
-                seq.hl_action,
-                seq.hl_log_prob,
-                seq.hl_value,
-                adv,
-                ret,
-                clip_eps=clip_eps,
-                vf_coef=ppo.vf_coef,
-                ent_coef=ppo.ent_coef,
-                mask=seq.decision,
-                keep=seq.decision,
-            )
-
-        return _epochs(
+        seqs = Sequences(
+            traj.obs,
+            traj.episode_start,
+            traj.hl_action,
+            traj.hl_log_prob,
+            traj.hl_value,
+            advantages,
+            returns,
+            mask=traj.decision,
+            keep=traj.decision,
+        )
+        return ppo_learner_update(
             ppo,
-            key,
+            setup.hl_model,
+            hl_opt,
             ts.hl_params,
             ts.hl_opt_state,
-            hl_opt,
-            loss_fn,
             start.hl_hidden,
-            (traj, advantages, returns),
-            ts.update,
-            clip_eps,
+            seqs,
+            key=key,
+            update=ts.update,
+            num_updates=num_updates,
         )
-
-    def _epochs(
-        ppo: PPOConfig,
-        key,
-        params,
-        opt_state,
-        optimizer,
-        loss_fn,
-        hidden0,
-        batch,
-        update_idx,
-        clip_eps,
-    ):
-        lr = linear_decay(ppo.lr, update_idx, num_updates, ppo.anneal_lr)
-        params, opt_state, sgd = ppo_epochs(
-            key,
-            params,
-            opt_state,
-            optimizer,
-            loss_fn,
-            hidden0,
-            batch,
-            lr=lr,
-            num_epochs=ppo.update_epochs,
-            num_minibatches=ppo.num_minibatches,
-        )
-        return params, opt_state, dict(sgd, lr=lr, clip_eps=clip_eps)
 
     return Learner(init=init, update=update)
 
@@ -302,10 +252,8 @@ def _metrics(
     max_energy = float(np.max(space.energy))
     metrics = {
         **episode_metrics(traj.metrics),
-        **{k: jnp.mean(v) for k, v in ll_sgd.items() if k != "ratio_max_dev"},
-        **{f"hl/{k}": jnp.mean(v) for k, v in hl_sgd.items() if k != "ratio_max_dev"},
-        "ratio_dev_first": ll_sgd["ratio_max_dev"][0, 0],
-        "hl/ratio_dev_first": hl_sgd["ratio_max_dev"][0, 0],
+        **sgd_summary(ll_sgd),
+        **sgd_summary(hl_sgd, "hl/"),
         "energy_saving": 1.0 - jnp.mean(energy) / max_energy,
         "option_length": jnp.sum(traj.option_length * ended) / num_options,
         "subgoal_success": jnp.sum(traj.reached * ended) / num_options,

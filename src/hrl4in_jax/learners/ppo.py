@@ -18,8 +18,8 @@ from hrl4in_jax.envs.core import State
 from hrl4in_jax.learners.api import Learner, Metrics, run_updates
 from hrl4in_jax.learners.env_factory import make_env, make_network
 from hrl4in_jax.rl.gae import gae
-from hrl4in_jax.rl.ppo_loss import recurrent_ppo_loss
-from hrl4in_jax.rl.ppo_update import make_optimizer, ppo_epochs
+from hrl4in_jax.rl.learner_update import Sequences, ppo_learner_update, sgd_summary
+from hrl4in_jax.rl.ppo_update import make_optimizer
 from hrl4in_jax.rl.rollout import RolloutCarry, Transition, collect
 
 
@@ -52,13 +52,6 @@ def episode_metrics(metrics: dict[str, jax.Array]) -> Metrics:
 def all_finite(tree: Any) -> jax.Array:
     """True when every leaf of `tree` is finite (the non-finite guard of the metrics)."""
     return jnp.all(jnp.stack([jnp.all(jnp.isfinite(x)) for x in jax.tree.leaves(tree)]))
-
-
-def linear_decay(value: float, update: jax.Array, num_updates: int, anneal: bool) -> jax.Array:
-    """`value·(1 − update/num_updates)` when annealing (the authors' schedule), else `value`."""
-    if not anneal:
-        return jnp.float32(value)
-    return jnp.float32(value) * (1.0 - update.astype(jnp.float32) / num_updates)
 
 
 def make_train(config: TrainConfig) -> Learner:
@@ -105,39 +98,20 @@ def make_train(config: TrainConfig) -> Learner:
             lam=ppo.gae_lambda,
             timeout_terminal=not bootstrap,
         )
-        batch = (traj, advantages, returns)
-        lr = linear_decay(ppo.lr, ts.update, num_updates, ppo.anneal_lr)
-        clip_eps = linear_decay(ppo.clip_eps, ts.update, num_updates, ppo.anneal_clip)
-
-        def loss_fn(params, hidden0, mb):
-            seq, adv, ret = mb  # leaves [T, B, ...]
-            return recurrent_ppo_loss(
-                model,
-                params,
-                hidden0,
-                seq.obs,
-                seq.reset,
-                seq.action,
-                seq.log_prob,
-                seq.value,
-                adv,
-                ret,
-                clip_eps=clip_eps,
-                vf_coef=ppo.vf_coef,
-                ent_coef=ppo.ent_coef,
-            )
-
-        params, opt_state, sgd = ppo_epochs(
-            sgd_key,
+        seqs = Sequences(
+            traj.obs, traj.reset, traj.action, traj.log_prob, traj.value, advantages, returns
+        )
+        params, opt_state, sgd = ppo_learner_update(
+            ppo,
+            model,
+            optimizer,
             ts.params,
             ts.opt_state,
-            optimizer,
-            loss_fn,
             ts.hidden,
-            batch,
-            lr=lr,
-            num_epochs=ppo.update_epochs,
-            num_minibatches=ppo.num_minibatches,
+            seqs,
+            key=sgd_key,
+            update=ts.update,
+            num_updates=num_updates,
         )
         new_ts = PPOTrainState(
             params=params,
@@ -148,7 +122,7 @@ def make_train(config: TrainConfig) -> Learner:
             key=key,
             update=ts.update + 1,
         )
-        return new_ts, _update_metrics(new_ts, traj, sgd, lr, clip_eps, num_envs * num_steps)
+        return new_ts, _update_metrics(new_ts, traj, sgd, num_envs * num_steps)
 
     return Learner(init=init, update=update)
 
@@ -157,21 +131,15 @@ def _update_metrics(
     ts: PPOTrainState,
     traj: Transition,
     sgd: dict[str, jax.Array],
-    lr: jax.Array,
-    clip_eps: jax.Array,
     steps_per_update: int,
 ) -> Metrics:
     """The flat dict of scalars the run layer logs for one update."""
-    metrics = {k: jnp.mean(v) for k, v in sgd.items() if k != "ratio_max_dev"}
-    metrics["ratio_max_dev"] = jnp.max(sgd["ratio_max_dev"])
-    metrics["ratio_dev_first"] = sgd["ratio_max_dev"][0, 0]  # 0: replay matches the rollout
+    metrics = sgd_summary(sgd)
     finite = all_finite(sgd) & all_finite(ts.params)
     metrics.update(
         episode_metrics(traj.metrics),
         env_steps=ts.update * steps_per_update,
         update=ts.update,
-        lr=lr,
-        clip_eps=clip_eps,
         nonfinite=jnp.logical_not(finite).astype(jnp.int32),
     )
     return metrics
