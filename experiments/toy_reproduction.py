@@ -2,7 +2,8 @@
 
 Trains both groups through the trainer (resumable run folders; `--stop-after-updates` time-boxes
 an invocation and the next one resumes), evaluates every seed on all 5184 starts, and writes a
-table and the figures into `experiments/results/toy/`:
+table (`table.md`, `table.json`) and figures (learning curves with a 95 % band across seeds, the
+best HRL4IN seed's embodiment-usage heatmap and a trajectory with its subgoals) into `--out`:
 
     python experiments/toy_reproduction.py                       # train (or resume) + report
     python experiments/toy_reproduction.py --report-only         # report from existing runs
@@ -24,9 +25,12 @@ import jax
 import numpy as np
 import tyro
 
+from hrl4in_jax import plots
 from hrl4in_jax import train as trainer
+from hrl4in_jax.envs.toy.subgoals import SELECTOR_NAMES
 from hrl4in_jax.eval.batch import evaluate_run
 from hrl4in_jax.eval.run_loading import load_run
+from hrl4in_jax.eval.summary import seed_records, selector_usage_by_cell
 
 RESULTS = Path(__file__).resolve().parent / "results" / "toy"
 FOLDERS = {"HRL4IN": "hrl4in", "flat PPO": "ppo"}  # run folder per method
@@ -79,7 +83,9 @@ def evaluate_group(args: Args, name: str) -> dict:
     """Every seed on all 5184 starts, stochastic and greedy; per-seed summaries."""
     run = load_run(Path(args.runs_dir) / FOLDERS[name])
     start = time.perf_counter()
-    _, stochastic = evaluate_run(run, greedy=False, key=jax.random.PRNGKey(1))
+    records, stochastic = evaluate_run(
+        run, greedy=False, key=jax.random.PRNGKey(1), keep_trajectory=True
+    )
     _, greedy = evaluate_run(run, greedy=True, key=jax.random.PRNGKey(1))
     summary = json.loads((Path(args.runs_dir) / FOLDERS[name] / "summary.json").read_text())
     return {
@@ -88,7 +94,25 @@ def evaluate_group(args: Args, name: str) -> dict:
         "greedy": greedy,
         "train_summary": summary,
         "eval_s": time.perf_counter() - start,
+        "records": records,  # stochastic, leaves [seeds, 5184, ...]
     }
+
+
+def figures(args: Args, groups: dict[str, dict], out: Path) -> None:
+    """Learning curves of both groups, and the best HRL4IN seed's embodiment heatmap and one
+    trajectory with its subgoals (a start in the left room, solved)."""
+    runs = {name: Path(args.runs_dir) / FOLDERS[name] for name in groups}
+    plots.learning_curves(runs, ("success", "episode_return"), path=out / "learning_curves.png")
+    hrl = groups["HRL4IN"]
+    best = int(np.argmax([s["success_rate"] for s in hrl["stochastic"]]))
+    records = seed_records(hrl["records"], best)
+    usage = selector_usage_by_cell(records)
+    title = f"HRL4IN seed {best}: P(selector) by cell over all 5184 starts"
+    plots.selector_heatmap(usage, SELECTOR_NAMES, path=out / "embodiment_heatmap.png", title=title)
+    solved = np.flatnonzero(records["success"])
+    if solved.size:
+        episode = int(solved[0])
+        plots.toy_trajectory_phases(records, episode, SELECTOR_NAMES, path=out / "trajectory.png")
 
 
 def table(args: Args, groups: dict[str, dict]) -> tuple[str, dict]:
@@ -147,6 +171,7 @@ def main(args: Args) -> int:
     text, data = table(args, groups)
     (out / "table.md").write_text(text)
     (out / "table.json").write_text(json.dumps(data, indent=2))
+    figures(args, groups, out)
     print(text)
     return 0
 

@@ -1,0 +1,53 @@
+"""Regression: HRL4IN vmapped over seeds deadlocked in jaxlib 0.10's CPU runtime (GRU ≥ 64)."""
+
+import os
+import subprocess
+import sys
+
+from hrl4in_jax import xla_workarounds
+
+SCRIPT = """
+import dataclasses, jax
+from hrl4in_jax.presets import PRESETS
+from hrl4in_jax.learners import hrl4in
+from hrl4in_jax.learners.api import run_updates
+cfg = PRESETS["toy-hrl4in-quick"].config
+cfg = dataclasses.replace(cfg, num_steps=32, total_env_steps=32 * 32 * 4)
+learner = hrl4in.make_train(cfg)
+states = jax.jit(jax.vmap(learner.init))(jax.random.split(jax.random.PRNGKey(0), 2))
+out = jax.jit(jax.vmap(lambda s: run_updates(learner, s, 1)))(states)
+jax.block_until_ready(out)
+print("finished")
+"""
+
+
+def test_two_seed_hrl4in_update_finishes_on_cpu():
+    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+    run = subprocess.run(
+        [sys.executable, "-c", SCRIPT],
+        env=dict(env, JAX_PLATFORMS="cpu"),
+        capture_output=True,
+        text=True,
+        timeout=240,
+    )
+    assert "finished" in run.stdout, run.stderr[-2000:]
+
+
+def test_flag_is_added_once_and_a_users_setting_wins(monkeypatch):
+    monkeypatch.setattr(xla_workarounds.importlib.metadata, "version", lambda _: "0.10.2")
+    monkeypatch.setenv("XLA_FLAGS", "--xla_dump_to=/tmp/x")
+    xla_workarounds.apply()
+    xla_workarounds.apply()
+    flags = os.environ["XLA_FLAGS"]
+    assert flags.count(xla_workarounds.CPU_SCHEDULER_FLAG) == 1
+    assert flags.startswith("--xla_dump_to=/tmp/x ")
+    monkeypatch.setenv("XLA_FLAGS", f"{xla_workarounds.CPU_SCHEDULER_FLAG}=true")
+    xla_workarounds.apply()
+    assert os.environ["XLA_FLAGS"] == f"{xla_workarounds.CPU_SCHEDULER_FLAG}=true"
+
+
+def test_other_jaxlib_versions_are_left_alone(monkeypatch):
+    monkeypatch.setattr(xla_workarounds.importlib.metadata, "version", lambda _: "0.11.2")
+    monkeypatch.delenv("XLA_FLAGS", raising=False)
+    xla_workarounds.apply()
+    assert "XLA_FLAGS" not in os.environ
