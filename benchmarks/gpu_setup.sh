@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Source on the GPU machine: installs the wheels carried in .wheels/ (mujoco, mjx, tyro, ...)
+# into a temporary target and puts it and the project on PYTHONPATH. The GPU image has jax+CUDA,
+# flax, optax, chex and orbax but no registry access; download the wheels here first with
+#   pip download --only-binary=:all: --python-version 3.12 --platform manylinux_2_28_x86_64 \
+#     --no-deps -d .wheels mujoco==3.17.0 mujoco-mjx==3.17.0 trimesh tyro ...
+target="$(mktemp -d)"
+pip install -q --no-index --no-deps --target "$target" .wheels/*.whl
+mkdir -p "$target/hrl4in_jax"
+# Mirror the package layout of an installed wheel (src/hrl4in_jax + envs + mjcf).
+cp -r src/hrl4in_jax/. "$target/hrl4in_jax/"
+cp -r envs "$target/hrl4in_jax/envs"
+cp -r mjcf "$target/hrl4in_jax/mjcf"
+export PYTHONPATH="$target${PYTHONPATH:+:$PYTHONPATH}"
+python -c "import jax, sys; print('python', sys.version.split()[0], 'jax', jax.__version__, jax.devices())"
+nvidia-smi --query-gpu=name,memory.total --format=csv,noheader || true
