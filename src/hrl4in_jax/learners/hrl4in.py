@@ -129,12 +129,8 @@ def make_train(config: TrainConfig) -> Learner:
         key, hl_sgd_key, ll_sgd_key = jax.random.split(ts.carry.key, 3)
         start = ts.carry.replace(key=key)
         carry, traj = collect_hrl(setup, ts.hl_params, ts.ll_params, start, num_steps)
-        ll_params, ll_opt_state, ll_sgd = _update_ll(
-            setup, config, ts, start, carry, traj, ll_sgd_key
-        )
-        hl_params, hl_opt_state, hl_sgd = _update_hl(
-            setup, config, ts, start, carry, traj, hl_sgd_key
-        )
+        ll_params, ll_opt_state, ll_sgd = _update_ll(ts, start, carry, traj, ll_sgd_key)
+        hl_params, hl_opt_state, hl_sgd = _update_hl(ts, start, carry, traj, hl_sgd_key)
         frozen = ts.update < hrl.hl_freeze_updates
         keep = lambda old, new: jax.tree.map(lambda o, n: jnp.where(frozen, o, n), old, new)
         new_ts = HRLTrainState(
@@ -149,7 +145,8 @@ def make_train(config: TrainConfig) -> Learner:
         metrics["hl_frozen"] = frozen.astype(jnp.int32)
         return new_ts, metrics
 
-    def _update_ll(setup, config, ts, start, carry, traj, key):
+    def _update_ll(ts, start, carry, traj, key):
+        """The LL's PPO update: GAE with option ends terminal, then its epochs."""
         ppo = config.ppo
         x = space.achieved(carry.env_state.obs)
         extra = opts.ll_inputs(space, carry.options, x)
@@ -192,7 +189,8 @@ def make_train(config: TrainConfig) -> Learner:
             num_updates=num_updates,
         )
 
-    def _update_hl(setup, config, ts, start, carry, traj, key):
+    def _update_hl(ts, start, carry, traj, key):
+        """The HL's PPO update: GAE over decision steps, then epochs over decision entries."""
         ppo = hrl.hl
         _, _, last_value = setup.hl_model.apply(
             ts.hl_params, carry.hl_hidden, carry.env_state.obs, carry.episode_start
