@@ -3,6 +3,7 @@
 import dataclasses
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -142,7 +143,10 @@ def test_config_validation_names_hrl_fields():
 
 @pytest.mark.slow
 def test_hrl4in_solves_a_reduced_toy_task():
-    """Starts 1–2 cells from the target in its room, 8-step limit (terminal, as the authors')."""
+    """Starts 1–2 cells from the target in its room, 8-step limit (terminal, as the authors').
+
+    Four seeds vmapped: one seed's final success swings by ±0.1 with float rounding alone.
+    """
     cfg = TrainConfig(
         algo="hrl4in",
         env=EnvConfig(start_radius=2, max_steps=8, timeout_terminal=True),
@@ -156,8 +160,9 @@ def test_hrl4in_solves_a_reduced_toy_task():
         total_env_steps=64 * 16 * 250,
     )
     learner = hrl4in.make_train(cfg)
-    run = jax.jit(lambda k: run_updates(learner, learner.init(k), cfg.num_updates))
-    _, metrics = run(jax.random.PRNGKey(0))
-    success = np.asarray(metrics["success"])
-    assert success[:5].mean() < 0.3
-    assert success[-10:].mean() >= 0.85, success[::10]
+    run = jax.jit(jax.vmap(lambda k: run_updates(learner, learner.init(k), cfg.num_updates)[1]))
+    metrics = run(jax.vmap(jax.random.PRNGKey)(jnp.arange(4)))
+    success = np.asarray(metrics["success"])  # [seeds, updates]
+    assert success[:, :5].mean() < 0.3
+    final = success[:, -10:].mean(axis=1)
+    assert final.mean() >= 0.85 and final.min() >= 0.75, final

@@ -46,6 +46,38 @@ def test_each_epoch_partitions_the_envs_with_their_own_hidden_states():
     assert not np.array_equal(env[0], env[1])  # reshuffled each epoch
 
 
+def test_every_minibatch_takes_one_env_of_each_group_of_neighbours():
+    """The shard-local deal: a contiguous block of whole groups feeds every minibatch equally."""
+    n, m = 24, 4
+    hidden0 = {"env": jnp.arange(n)}
+    batch = {"env": jnp.broadcast_to(jnp.arange(n), (T, n))}
+    params = {"w": jnp.zeros(())}
+
+    def loss_fn(p, h, mb):
+        return p["w"] ** 2, {"env": h["env"]}
+
+    opt = make_optimizer(0.5)
+    _, _, metrics = ppo_epochs(
+        jax.random.PRNGKey(3),
+        params,
+        opt.init(params),
+        opt,
+        loss_fn,
+        hidden0,
+        batch,
+        lr=1e-3,
+        num_epochs=8,
+        num_minibatches=m,
+    )
+    env = np.asarray(metrics["env"])  # [E, M, N/M]: the envs of each minibatch
+    np.testing.assert_array_equal(env // m, np.broadcast_to(np.arange(n // m), env.shape))
+    members = env % m  # [E, M, N/M]: each group's members spread over the minibatches
+    np.testing.assert_array_equal(
+        np.sort(members, axis=1), np.broadcast_to(np.arange(m)[None, :, None], members.shape)
+    )
+    assert len({tuple(members[e, 0]) for e in range(8)}) > 1  # dealt afresh each epoch
+
+
 def test_update_is_clipped_adam_with_eps_1e5_and_reports_the_raw_grad_norm():
     params = {"a": jnp.array([1.0, -2.0]), "b": jnp.array(3.0)}
     batch = {"x": jnp.ones((T, N))}

@@ -86,6 +86,16 @@ class SpatialEncoder(nn.Module):
         return nn.relu(_dense(self.hidden_size, "dense")(x))
 
 
+def _per_entry(encoder: nn.Module, x: jax.Array) -> jax.Array:
+    """`encoder` (on `[B', ...]`) over every entry of `x [T, B, ...]` → `[T, B, F]`.
+
+    Flattens B-major (`[B·T, ...]`), so a device's contiguous block of envs stays its own.
+    """
+    t, b = x.shape[:2]
+    flat = jnp.swapaxes(x, 0, 1).reshape(b * t, *x.shape[2:])  # [B·T, ...]
+    return jnp.swapaxes(encoder(flat).reshape(b, t, -1), 0, 1)
+
+
 class ActorCritic(nn.Module):
     """The recurrent actor-critic for a batch of envs, one step or a whole sequence.
 
@@ -115,12 +125,10 @@ class ActorCritic(nn.Module):
         sequence = reset.ndim == 2
         if not sequence:  # one step is a sequence of length 1
             obs, reset, keep = jax.tree.map(lambda x: x[None], (obs, reset, keep))
-        lead = reset.shape  # [T, B]
-        flat = {k: v.reshape(lead[0] * lead[1], *v.shape[2:]) for k, v in obs.items()}
-        vector, spatial = split_observations(flat)
+        vector, spatial = split_observations(obs, lead=2)
         features = []
-        if vector:
-            x = jnp.concatenate([flat[k].astype(jnp.float32) for k in vector], axis=-1)
+        if vector:  # Dense on [T, B, ...] directly: no reshape that would mix a sharded B axis
+            x = jnp.concatenate([obs[k].astype(jnp.float32) for k in vector], axis=-1)
             features.append(nn.relu(_dense(self.hidden_size, "vector_encoder")(x)))
         for k in spatial:
             encoder = SpatialEncoder(
@@ -130,8 +138,8 @@ class ActorCritic(nn.Module):
                 self.conv_strides,
                 name=f"spatial_encoder_{k}",
             )
-            features.append(encoder(flat[k].astype(jnp.float32)))
-        x = jnp.concatenate(features, axis=-1).reshape(*lead, -1)  # [T, B, F]
+            features.append(_per_entry(encoder, obs[k].astype(jnp.float32)))
+        x = jnp.concatenate(features, axis=-1)  # [T, B, F]
         hidden, out = GRU(self.gru_size, name="gru")(hidden, x, reset, keep)  # out [T, B, G]
         if not sequence:
             out = out[0]
@@ -142,17 +150,22 @@ class ActorCritic(nn.Module):
         return jnp.zeros((batch, self.gru_size), jnp.float32)
 
 
-def split_observations(obs: dict[str, jax.Array]) -> tuple[list[str], list[str]]:
-    """Sorted keys of the vector (`[B, D]`) and spatial (`[B, H, W, C]`) observations."""
+def split_observations(
+    obs: dict[str, jax.Array], lead: int = 1
+) -> tuple[list[str], list[str]]:
+    """Sorted keys of the vector (`[*L, D]`) and spatial (`[*L, H, W, C]`) observations, for
+    `lead` leading batch axes L."""
     vector, spatial = [], []
     for k in sorted(obs):
-        if obs[k].ndim == 2:
+        if obs[k].ndim == lead + 1:
             vector.append(k)
-        elif obs[k].ndim == 4:
+        elif obs[k].ndim == lead + 3:
             spatial.append(k)
         else:
+            batch = ", ".join(["T", "batch"][-lead:]) if lead <= 2 else "..."
             raise ValueError(
-                f"obs[{k!r}]: expected shape [batch, dim] or [batch, H, W, C], got {obs[k].shape}"
+                f"obs[{k!r}]: expected shape [{batch}, dim] or [{batch}, H, W, C], "
+                f"got {obs[k].shape}"
             )
     if not vector and not spatial:
         raise ValueError("obs: expected at least one observation entry, got none")

@@ -1,8 +1,12 @@
 """PPO's epochs × minibatches of gradient steps over whole env sequences.
 
-Each epoch shuffles the envs and splits them into minibatches; a minibatch holds every step of
-its envs (`[T, N/M, ...]`) and their hidden state at the rollout start, so the loss can replay
-the recurrent network exactly as it ran. Generic over the loss, the data pytree and the hidden
+Each epoch deals the envs into M minibatches; a minibatch holds every step of its envs
+(`[T, N/M, ...]`) and their hidden state at the rollout start, so the loss can replay the
+recurrent network exactly as it ran. The deal is shard-local: the envs form N/M groups of M
+neighbours and each minibatch takes one env of every group, drawn by a random permutation per
+group. A contiguous block of whole groups (one device's share of the env batch) thus feeds every
+minibatch equally without moving data between devices, and the minibatches are the same whatever
+the number of devices. Generic over the loss, the data pytree and the hidden
 pytree, so each HRL4IN level and the flat baseline use the same loop.
 """
 
@@ -66,17 +70,21 @@ def ppo_epochs(
         params = jax.tree.map(lambda p, u: p - lr * u, params, updates)
         return (params, opt_state), metrics
 
-    def split_envs(x):  # [N, ...] -> [M, N/M, ...]
-        return x.reshape(num_minibatches, size, *x.shape[1:])
+    def deal_envs(x, order):  # [N, ...] -> [M, N/M, ...]
+        groups = x.reshape(size, num_minibatches, *x.shape[1:])
+        index = order.reshape(order.shape + (1,) * (x.ndim - 1))
+        return jnp.moveaxis(jnp.take_along_axis(groups, index, axis=1), 1, 0)
 
-    def split_steps(x):  # [T, N, ...] -> [M, T, N/M, ...]
-        x = x.reshape(x.shape[0], num_minibatches, size, *x.shape[2:])
-        return jnp.swapaxes(x, 0, 1)
+    def deal_steps(x, order):  # [T, N, ...] -> [M, T, N/M, ...]
+        groups = x.reshape(x.shape[0], size, num_minibatches, *x.shape[2:])
+        index = order.reshape((1,) + order.shape + (1,) * (x.ndim - 2))
+        return jnp.moveaxis(jnp.take_along_axis(groups, index, axis=2), 2, 0)
 
     def epoch(carry, epoch_key):
-        perm = jax.random.permutation(epoch_key, num_envs)
-        h = jax.tree.map(lambda x: split_envs(x[perm]), hidden0)
-        b = jax.tree.map(lambda x: split_steps(x[:, perm]), batch)
+        # order[g, m]: the member of group g (envs g·M … g·M+M−1) that minibatch m takes
+        order = jnp.argsort(jax.random.uniform(epoch_key, (size, num_minibatches)), axis=1)
+        h = jax.tree.map(lambda x: deal_envs(x, order), hidden0)
+        b = jax.tree.map(lambda x: deal_steps(x, order), batch)
         return jax.lax.scan(minibatch, carry, (h, b))
 
     keys = jax.random.split(key, num_epochs)
