@@ -22,8 +22,9 @@ import tyro
 from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.learners.api import Learner
 from hrl4in_jax.presets import DEFAULT_PRESET, PRESETS
-from hrl4in_jax.run import runner
+from hrl4in_jax.run import distributed, runner
 from hrl4in_jax.run.checkpoints import CheckpointError
+from hrl4in_jax.run.placement import make_placement
 from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder, check_resumable
 
@@ -97,16 +98,29 @@ def make_learner(config: TrainConfig) -> Learner:
 
 
 def prepare(preset: str, train: TrainConfig, run: RunConfig) -> tuple[RunFolder, bool]:
-    """The run folder, and whether it is resumed; checks a resume against the saved config."""
+    """The run folder, and whether it is resumed; checks a resume against the saved config.
+
+    Of several processes only process 0 creates the folder and writes the config; all of them
+    need the same `run_dir` (on a shared file system).
+    """
+    primary = distributed.is_primary()
     if run.resume is None:
+        if run.run_dir is None and not primary:
+            raise ValueError(
+                "run_dir: a multi-process run needs --run-dir, the same on every process"
+            )
         stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
-        folder = RunFolder(run.run_dir or f"runs/{preset}-{stamp}").create()
+        folder = RunFolder(run.run_dir or f"runs/{preset}-{stamp}")
+        if primary:
+            folder.create()
     else:
         if run.run_dir is not None and Path(run.run_dir) != Path(run.resume):
             raise ValueError("run_dir: a resumed run continues in its own folder; drop --run-dir")
         folder = RunFolder(run.resume)
         check_resumable(folder.read_config()[1], train, folder.path)
-    folder.write_config(preset, train, run)
+    if primary:
+        folder.write_config(preset, train, run)
+    distributed.barrier("run folder ready")
     return folder, run.resume is not None
 
 
@@ -114,14 +128,19 @@ def main(argv: list[str] | None = None) -> int:
     """Runs the CLI; returns the exit code (see `EXIT_CODES`)."""
     try:
         preset, train, run = parse(sys.argv[1:] if argv is None else argv)
+        distributed.initialize(run.distributed)  # before anything touches a device
+        placement = make_placement(run.devices, run.mesh_layout)
+        placement.check(train)
         learner = make_learner(train)
         folder, resume = prepare(preset, train, run)
-        summary = runner.train(runner.SeedChunks(learner), train, run, folder, preset, resume)
+        chunks = runner.SeedChunks(learner, placement)
+        summary = runner.train(chunks, train, run, folder, preset, resume)
     except (ValueError, CheckpointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    print(json.dumps(summary))
-    print(report(summary))
+    if distributed.is_primary():
+        print(json.dumps(summary))
+        print(report(summary))
     return EXIT_CODES.get(summary["status"], 0)
 
 

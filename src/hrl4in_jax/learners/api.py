@@ -24,6 +24,19 @@ class Learner(NamedTuple):
 
     init: Callable[[jax.Array], Any]
     update: Callable[[Any], tuple[Any, Metrics]]
+    env_batched: Callable[[Any], Any] | None = None
+    """`env_batched(train_state)`: bools like the state, True on the leaves whose leading axis is
+    the env batch (what a mesh splits over devices); None: no leaf is."""
+
+
+def nothing_env_batched(state: Any) -> Any:
+    """For learners without an env batch in their state: every leaf is replicated."""
+    return jax.tree.map(lambda _: False, state)
+
+
+def env_batched_fields(state: Any, batched: Any) -> Any:
+    """Bools like `state`: `batched` (a pytree prefix of it, bools) broadcast over its leaves."""
+    return jax.tree.map(lambda b, sub: jax.tree.map(lambda _: b, sub), batched, state)
 
 
 def run_updates(learner: Learner, train_state: Any, num_updates: int) -> tuple[Any, Metrics]:

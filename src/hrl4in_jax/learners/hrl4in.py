@@ -16,7 +16,7 @@ from flax import struct
 
 from hrl4in_jax.config import NetworkConfig, TrainConfig
 from hrl4in_jax.envs.core import SubgoalSpace
-from hrl4in_jax.learners.api import Learner, Metrics
+from hrl4in_jax.learners.api import Learner, Metrics, env_batched_fields
 from hrl4in_jax.learners.env_factory import make_env, make_network
 from hrl4in_jax.learners.ppo import all_finite, episode_metrics
 from hrl4in_jax.nn.actor_critic import ActorCritic
@@ -232,7 +232,13 @@ def make_train(config: TrainConfig) -> Learner:
             num_updates=num_updates,
         )
 
-    return Learner(init=init, update=update)
+    return Learner(init=init, update=update, env_batched=_env_batched)
+
+
+def _env_batched(ts: HRLTrainState) -> HRLTrainState:
+    """Everything in the rollout carry but its key carries the env batch."""
+    carry = HRLCarry(True, True, True, True, True, False)
+    return env_batched_fields(ts, HRLTrainState(False, False, False, False, carry, False))
 
 
 def _metrics(

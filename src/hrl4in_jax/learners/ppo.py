@@ -15,7 +15,7 @@ from flax import struct
 
 from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.envs.core import State
-from hrl4in_jax.learners.api import Learner, Metrics, run_updates
+from hrl4in_jax.learners.api import Learner, Metrics, env_batched_fields, run_updates
 from hrl4in_jax.learners.env_factory import make_env, make_network
 from hrl4in_jax.rl.gae import gae
 from hrl4in_jax.rl.learner_update import Sequences, ppo_learner_update, sgd_summary
@@ -124,7 +124,13 @@ def make_train(config: TrainConfig) -> Learner:
         )
         return new_ts, _update_metrics(new_ts, traj, sgd, num_envs * num_steps)
 
-    return Learner(init=init, update=update)
+    return Learner(init=init, update=update, env_batched=_env_batched)
+
+
+def _env_batched(ts: PPOTrainState) -> PPOTrainState:
+    """The env states, recurrent states and reset flags carry the env batch."""
+    fields = PPOTrainState(False, False, True, True, True, False, False)
+    return env_batched_fields(ts, fields)
 
 
 def _update_metrics(

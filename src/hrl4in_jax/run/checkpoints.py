@@ -67,7 +67,10 @@ class Checkpoints:
         self._manager.save(step, args=ocp.args.StandardSave(train_state), metrics=scores)
 
     def restore(self, abstract_state: Any, step: int | None = None) -> tuple[int, Any]:
-        """`(step, train_state)` of `step` (default: the latest), shaped like `abstract_state`."""
+        """`(step, train_state)` of `step` (default: the latest), shaped like `abstract_state`.
+
+        Leaves are placed by the abstract leaves' shardings (the first device where one has none).
+        """
         steps = self.steps()
         if not steps:
             raise CheckpointError(f"checkpoint: no checkpoint found in {self.directory}")
@@ -76,7 +79,7 @@ class Checkpoints:
             raise CheckpointError(
                 f"checkpoint: no step {step} in {self.directory}; saved steps are {steps}"
             )
-        target = jax.tree.map(_on_default_device, abstract_state)
+        target = jax.tree.map(_placed, abstract_state)
         try:
             state = self._manager.restore(step, args=ocp.args.StandardRestore(target))
         except Exception as e:  # orbax raises many types for unreadable or mismatched data
@@ -103,6 +106,8 @@ def _finite_or_worst(x: float) -> float:
     return float(x) if math.isfinite(x) else -math.inf
 
 
-def _on_default_device(leaf: Any) -> jax.ShapeDtypeStruct:
-    device = jax.sharding.SingleDeviceSharding(jax.devices()[0])
-    return jax.ShapeDtypeStruct(leaf.shape, leaf.dtype, sharding=device)
+def _placed(leaf: Any) -> jax.ShapeDtypeStruct:
+    sharding = getattr(leaf, "sharding", None)
+    if sharding is None:
+        sharding = jax.sharding.SingleDeviceSharding(jax.devices()[0])
+    return jax.ShapeDtypeStruct(leaf.shape, leaf.dtype, sharding=sharding)

@@ -104,6 +104,16 @@ class MetricsLog:
             self._tb.close()
 
 
+class NullLog:
+    """What processes other than process 0 log: nothing."""
+
+    def write(self, record: dict[str, Any]) -> None:
+        del record
+
+    def close(self) -> None:
+        pass
+
+
 def read_records(path: Path) -> list[dict[str, Any]]:
     if not path.exists():
         return []

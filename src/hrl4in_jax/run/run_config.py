@@ -1,6 +1,7 @@
-"""How a run is driven and recorded: its folder, checkpoint cadence, logs and display.
+"""How a run is driven and recorded: its folder, checkpoint cadence, logs, display and devices.
 
-These fields never change what is learned, so a resumed run may change any of them.
+These fields never change what is learned (the device layout only changes the order of float
+reductions), so a resumed run may change any of them.
 """
 
 from __future__ import annotations
@@ -9,6 +10,51 @@ import dataclasses
 from typing import Literal
 
 PROGRESS_MODES = ("bar", "lines", "off")
+MESH_LAYOUTS = ("envs", "seeds")
+
+
+@dataclasses.dataclass(frozen=True)
+class DistributedConfig:
+    """One process of a multi-process run (`jax.distributed`); all unset: a single process.
+
+    Unset fields fall back to the environment: JAX_COORDINATOR_ADDRESS, JAX_NUM_PROCESSES,
+    JAX_PROCESS_ID.
+    """
+
+    coordinator_address: str | None = None
+    """host:port where process 0 serves the coordinator; the same on every process."""
+    num_processes: int | None = None
+    process_id: int | None = None
+    """0 … num_processes − 1; process 0 writes the logs and the run folder's files."""
+    auto: bool = False
+    """Let JAX detect the cluster (SLURM, Open MPI, Kubernetes, ...) instead of the fields."""
+    timeout_s: int = 60
+    """Give up with an error when the processes have not all met within this many seconds."""
+
+    def validate(self) -> DistributedConfig:
+        if (
+            not isinstance(self.timeout_s, int)
+            or isinstance(self.timeout_s, bool)
+            or (self.timeout_s < 1)
+        ):
+            raise ValueError(
+                f"distributed.timeout_s: expected a positive integer, got {self.timeout_s!r}"
+            )
+        if self.num_processes is not None and self.num_processes < 1:
+            raise ValueError(
+                f"distributed.num_processes: expected a positive integer, "
+                f"got {self.num_processes!r}"
+            )
+        if self.process_id is not None and (
+            self.process_id < 0
+            or (self.num_processes is not None and self.process_id >= self.num_processes)
+        ):
+            limit = "num_processes − 1" if self.num_processes is None else self.num_processes - 1
+            raise ValueError(
+                f"distributed.process_id: expected an integer in 0 … {limit}, "
+                f"got {self.process_id!r}"
+            )
+        return self
 
 
 @dataclasses.dataclass(frozen=True)
@@ -29,6 +75,11 @@ class RunConfig:
     """Write TensorBoard events beside metrics.jsonl."""
     progress: Literal["bar", "lines", "off"] = "bar"
     """Live progress bar, one printed line per chunk, or nothing until the summary."""
+    devices: int = 0
+    """Devices to train on, over all processes (0: every visible device)."""
+    mesh_layout: Literal["envs", "seeds"] = "envs"
+    """Split each seed's env batch over the devices ('envs'), or whole seeds ('seeds')."""
+    distributed: DistributedConfig = DistributedConfig()
 
     def validate(self) -> RunConfig:
         """Raises ValueError naming the first invalid field; returns self when all is well."""
@@ -45,4 +96,13 @@ class RunConfig:
             raise ValueError(
                 f"progress: expected one of {', '.join(PROGRESS_MODES)}, got {self.progress!r}"
             )
+        if not isinstance(self.devices, int) or isinstance(self.devices, bool) or self.devices < 0:
+            raise ValueError(
+                f"devices: expected 0 (every device) or a positive integer, got {self.devices!r}"
+            )
+        if self.mesh_layout not in MESH_LAYOUTS:
+            raise ValueError(
+                f"mesh_layout: expected one of {', '.join(MESH_LAYOUTS)}, got {self.mesh_layout!r}"
+            )
+        self.distributed.validate()
         return self

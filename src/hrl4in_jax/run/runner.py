@@ -17,15 +17,18 @@ import jax.numpy as jnp
 import numpy as np
 
 from hrl4in_jax.config import TrainConfig
-from hrl4in_jax.learners.api import Learner, run_updates
+from hrl4in_jax.learners.api import Learner, nothing_env_batched, run_updates
+from hrl4in_jax.run import distributed
 from hrl4in_jax.run.checkpoints import Checkpoints
 from hrl4in_jax.run.metrics_log import (
     MetricsLog,
+    NullLog,
     is_episode_metric,
     read_records,
     reduce_chunk,
     seed_mean,
 )
+from hrl4in_jax.run.placement import Placement, make_placement
 from hrl4in_jax.run.progress import ProgressDisplay
 from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder
@@ -41,17 +44,23 @@ def seed_keys(seed: int, num_seeds: int) -> jax.Array:
 def finite_per_seed(train_state: Any) -> jax.Array:
     """`[N]` bool: every float leaf of each seed's train state is finite."""
     leaves = [x for x in jax.tree.leaves(train_state) if jnp.issubdtype(x.dtype, jnp.inexact)]
-    flags = [jnp.isfinite(x).reshape(x.shape[0], -1).all(axis=1) for x in leaves]
+    flags = [jnp.isfinite(x).all(axis=tuple(range(1, x.ndim))) for x in leaves]
     return jnp.stack(flags).all(axis=0) if flags else jnp.ones((), bool)
 
 
 class SeedChunks:
-    """The learner vmapped over seeds: `init(keys)` and `run(states, k)`, each compiled once."""
+    """The learner vmapped over seeds: `init(keys)` and `run(states, k)`, each compiled once.
 
-    def __init__(self, learner: Learner):
+    The states live on `placement`'s mesh (default: the first device alone); metrics and the
+    finite flags come back replicated, so every process can read them.
+    """
+
+    def __init__(self, learner: Learner, placement: Placement | None = None):
         self._learner = learner
-        self._init = jax.jit(jax.vmap(learner.init))
+        self.placement = placement or make_placement(1)
+        self._init = jax.vmap(learner.init)
         self._compiled: dict[int, Any] = {}
+        self._init_compiled = None
         self.compile_s = 0.0
 
     @property
@@ -59,21 +68,36 @@ class SeedChunks:
         """Chunk lengths compiled so far (one, plus a shorter final chunk if K does not divide)."""
         return sorted(self._compiled)
 
+    def shardings(self, keys: jax.Array) -> Any:
+        """The sharding of every leaf of the seed-stacked train state."""
+        abstract = jax.eval_shape(self._init, keys)
+        batched = self._learner.env_batched or nothing_env_batched
+        return self.placement.state_shardings(abstract, batched(abstract))
+
     def init(self, keys: jax.Array) -> Any:
-        """Fresh states, placed on the default device as restored checkpoints are, so that a
-        fresh and a resumed run lower to the same program (and share a compilation cache)."""
-        return jax.device_put(self._init(keys), jax.devices()[0])
+        """Fresh states, laid out on the mesh as restored checkpoints are, so that a fresh and a
+        resumed run lower to the same program (and share a compilation cache)."""
+        keys = jax.device_put(np.asarray(keys), self.placement.replicated)
+        return jax.jit(self._init, out_shardings=self.shardings(keys))(keys)
 
     def abstract_state(self, keys: jax.Array) -> Any:
-        """Shapes and dtypes of `init(keys)` without running it (for restoring checkpoints)."""
-        return jax.eval_shape(self._init, keys)
+        """Shapes, dtypes and shardings of `init(keys)` without running it (for restoring)."""
+        abstract = jax.eval_shape(self._init, keys)
+        return jax.tree.map(
+            lambda a, s: jax.ShapeDtypeStruct(a.shape, a.dtype, sharding=s),
+            abstract,
+            self.shardings(keys),
+        )
 
     def run(self, states: Any, num_updates: int) -> tuple[Any, dict[str, np.ndarray], np.ndarray]:
         """`(states, metrics [N, K] on the host, finite [N])` after `num_updates` updates."""
         if num_updates not in self._compiled:
             start = time.perf_counter()
             chunk = lambda s: _chunk(self._learner, s, num_updates)
-            self._compiled[num_updates] = jax.jit(chunk).lower(states).compile()
+            shardings = jax.tree.map(lambda x: x.sharding, states)
+            out = (shardings, self.placement.replicated, self.placement.replicated)
+            compiled = jax.jit(chunk, in_shardings=(shardings,), out_shardings=out)
+            self._compiled[num_updates] = compiled.lower(states).compile()
             self.compile_s += time.perf_counter() - start
         states, metrics, finite = self._compiled[num_updates](states)
         return states, jax.device_get(metrics), np.asarray(finite)
@@ -117,6 +141,7 @@ def train(
     is saved).
     """
     keys = seed_keys(config.seed, config.num_seeds)
+    primary = distributed.is_primary()
     checkpoints = Checkpoints(folder.checkpoints_path, run.keep_checkpoints)
     done = 0
     if resume:
@@ -135,13 +160,18 @@ def train(
         stop_at = min(stop_at, done + run.stop_after_updates)
     resumed_at = done if resume else None
     resumed_env_steps = None if resumed_at is None else done * spu
-    log = MetricsLog(folder.path, run.log_tensorboard, resumed_at, resumed_env_steps)
+    log = (
+        MetricsLog(folder.path, run.log_tensorboard, resumed_at, resumed_env_steps)
+        if primary
+        else NullLog()
+    )
     records = read_records(folder.metrics_path)
     last = records[-1] if records else None
     saved = resumed_at
     status, message = "complete", ""
     start, run_s, chunk_index = time.perf_counter(), 0.0, 0
-    display = ProgressDisplay(run.progress, config.num_updates * spu, done * spu, n)
+    mode = run.progress if primary else "off"
+    display = ProgressDisplay(mode, config.num_updates * spu, done * spu, n)
     stop, caught = StopOnSignal(), False
     try:
         try:
@@ -208,7 +238,8 @@ def train(
         "best_checkpoint": checkpoints.best_step(),
     }
     checkpoints.close()
-    folder.write_summary(summary)
+    if primary:
+        folder.write_summary(summary)
     return summary
 
 
