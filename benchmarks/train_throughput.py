@@ -7,12 +7,16 @@ in the rollout, plus the bootstrap forward on the final observation, plus forwar
 3 forwards per epoch in the update) → achieved FLOP/s (and the fraction of `--peak-tflops`).
 HRL4IN (`--algo hrl4in`, toy-hrl4in's settings with GRU/envs/steps from the flags) counts both
 levels: the HL runs (and is replayed) at every step, plus its value of the final observation.
-Seeds are vmapped in one program, as the trainer runs them.
+Seeds are vmapped in one program, as the trainer runs them. `--devices D` splits the batch over a
+mesh of D devices as the trainer does (`--layout envs`: each seed's env batch; `seeds`: whole
+seeds); `--envs` is then the global env count per seed.
 
     JAX_PLATFORMS=cpu python benchmarks/train_throughput.py --envs 64 256 --gru 128 512
     python benchmarks/train_throughput.py --envs 1024 4096 16384 --peak-tflops 989
     JAX_PLATFORMS=cpu python benchmarks/train_throughput.py --reference  # issue 4's CPU setup
     JAX_PLATFORMS=cpu python benchmarks/train_throughput.py --reference --algo hrl4in
+    XLA_FLAGS=--xla_force_host_platform_device_count=4 JAX_PLATFORMS=cpu \
+        python benchmarks/train_throughput.py --gru 128 --envs 256 --devices 1 2 4
 """
 
 from __future__ import annotations
@@ -32,6 +36,8 @@ from hrl4in_jax.learners.env_factory import make_env, make_network
 from hrl4in_jax.presets import PRESETS
 from hrl4in_jax.rl import options
 from hrl4in_jax.rl.hrl_rollout import ll_observation
+from hrl4in_jax.run.placement import make_placement
+from hrl4in_jax.run.runner import SeedChunks
 from hrl4in_jax.train import make_learner
 
 
@@ -79,15 +85,23 @@ def bench_config(algo: str, gru: int, num_envs: int, args) -> TrainConfig:
     )
 
 
-def measure(config: TrainConfig, updates_per_call: int, min_seconds: float) -> dict:
+def measure(
+    config: TrainConfig, updates_per_call: int, min_seconds: float, devices: int, layout: str
+) -> dict:
     learner = make_learner(config)
+    placement = make_placement(devices, layout)
+    placement.check(config)
+    keys = jax.random.split(jax.random.PRNGKey(config.seed), config.num_seeds)
     seeds = config.num_seeds
-    keys = jax.random.split(jax.random.PRNGKey(config.seed), seeds)
-    chunk = jax.jit(
-        jax.vmap(lambda s: run_updates(learner, s, updates_per_call)[0]), donate_argnums=0
-    )
     t0 = time.perf_counter()
-    states = jax.block_until_ready(jax.jit(jax.vmap(learner.init))(keys))
+    states = jax.block_until_ready(SeedChunks(learner, placement).init(keys))
+    shardings = jax.tree.map(lambda x: x.sharding, states)
+    chunk = jax.jit(
+        jax.vmap(lambda s: run_updates(learner, s, updates_per_call)[0]),
+        donate_argnums=0,
+        in_shardings=(shardings,),
+        out_shardings=shardings,
+    )
     compiled = chunk.lower(states).compile()
     compile_s = time.perf_counter() - t0
     states = jax.block_until_ready(compiled(states))  # warm-up call
@@ -115,6 +129,8 @@ def main() -> None:
     parser.add_argument("--updates-per-call", type=int, default=2)
     parser.add_argument("--min-seconds", type=float, default=5.0)
     parser.add_argument("--peak-tflops", type=float, default=None, help="device peak, for a %")
+    parser.add_argument("--devices", type=int, nargs="+", default=[1], help="mesh sizes to run")
+    parser.add_argument("--layout", choices=("envs", "seeds"), default="envs")
     parser.add_argument(
         "--reference",
         action="store_true",
@@ -124,33 +140,43 @@ def main() -> None:
     if args.reference:
         args.envs, args.gru, args.num_steps = [32], [512], 1024
         args.epochs, args.minibatches, args.updates_per_call = 4, 32, 1
-    for gru in args.gru:
-        for num_envs in args.envs:
-            config = bench_config(args.algo, gru, num_envs, args)
-            result = measure(config, args.updates_per_call, args.min_seconds)
-            flops = flops_per_env_step(config)
-            achieved = flops * result["env_steps_per_s"]
-            line = {
-                "device": jax.devices()[0].device_kind,
-                "platform": jax.devices()[0].platform,
-                "jax_version": jax.__version__,
-                "algo": args.algo,
-                "num_envs": num_envs,
-                "num_steps": args.num_steps,
-                "gru": gru,
-                "seeds": args.num_seeds,
-                "epochs": args.epochs,
-                "minibatches": args.minibatches,
-                "updates_per_call": args.updates_per_call,
-                "env_steps_per_s": round(result["env_steps_per_s"], 1),
-                "compile_s": round(result["compile_s"], 2),
-                "timed_calls": result["timed_calls"],
-                "flops_per_env_step": round(flops),
-                "achieved_tflops": round(achieved / 1e12, 4),
-            }
-            if args.peak_tflops:
-                line["peak_fraction"] = round(achieved / 1e12 / args.peak_tflops, 4)
-            print(json.dumps(line), flush=True)
+    for devices in args.devices:
+        for gru in args.gru:
+            for num_envs in args.envs:
+                config = bench_config(args.algo, gru, num_envs, args)
+                result = measure(
+                    config, args.updates_per_call, args.min_seconds, devices, args.layout
+                )
+                print(json.dumps(record(args, config, devices, result)), flush=True)
+
+
+def record(args, config: TrainConfig, devices: int, result: dict) -> dict:
+    """The JSON line of one measurement."""
+    flops = flops_per_env_step(config)
+    achieved = flops * result["env_steps_per_s"]
+    line = {
+        "device": jax.devices()[0].device_kind,
+        "platform": jax.devices()[0].platform,
+        "jax_version": jax.__version__,
+        "algo": args.algo,
+        "devices": devices,
+        "layout": args.layout,
+        "num_envs": config.num_envs,
+        "num_steps": args.num_steps,
+        "gru": config.network.gru_size,
+        "seeds": args.num_seeds,
+        "epochs": args.epochs,
+        "minibatches": args.minibatches,
+        "updates_per_call": args.updates_per_call,
+        "env_steps_per_s": round(result["env_steps_per_s"], 1),
+        "compile_s": round(result["compile_s"], 2),
+        "timed_calls": result["timed_calls"],
+        "flops_per_env_step": round(flops),
+        "achieved_tflops": round(achieved / 1e12, 4),
+    }
+    if args.peak_tflops:
+        line["peak_fraction"] = round(achieved / 1e12 / args.peak_tflops, 4)
+    return line
 
 
 if __name__ == "__main__":

@@ -1,0 +1,134 @@
+"""Run by `test_multidevice.py` in a process with 4 forced CPU devices; prints one JSON line.
+
+Trains the same tiny configs on 1 device and on meshes of several (env batch split over 4,
+whole seeds over 2), a sharded resume, and a CLI call whose batch does not split.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import re
+import sys
+import tempfile
+from pathlib import Path
+
+import jax
+import numpy as np
+
+from hrl4in_jax import train as cli
+from hrl4in_jax.config import HRLConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.learners import hrl4in, ppo
+from hrl4in_jax.run import runner
+from hrl4in_jax.run.checkpoints import Checkpoints
+from hrl4in_jax.run.placement import make_placement
+from hrl4in_jax.run.run_config import RunConfig
+from hrl4in_jax.run.run_folder import RunFolder
+
+UPDATES = 3
+NET = NetworkConfig(hidden_size=32, gru_size=16)
+PPO_CONFIG = TrainConfig(
+    network=NET,
+    ppo=PPOConfig(num_minibatches=2),
+    num_envs=16,
+    num_steps=8,
+    total_env_steps=16 * 8 * UPDATES,
+    num_seeds=2,
+    chunk_updates=2,
+)
+HRL_CONFIG = TrainConfig(
+    algo="hrl4in",
+    network=NET,
+    ppo=PPOConfig(num_minibatches=2),
+    hrl=HRLConfig(hl=PPOConfig(num_minibatches=2)),
+    num_envs=16,
+    num_steps=8,
+    total_env_steps=16 * 8 * UPDATES,
+    num_seeds=2,
+)
+QUIET = RunConfig(progress="off", log_tensorboard=False, checkpoint_every=1)
+
+
+def trained(learner, config, devices, layout):
+    """`(states, metrics, collectives)` after UPDATES updates on `devices` in `layout`."""
+    chunks = runner.SeedChunks(learner, make_placement(devices, layout))
+    states = chunks.init(runner.seed_keys(config.seed, config.num_seeds))
+    states, metrics, _ = chunks.run(states, UPDATES)
+    hlo = chunks._compiled[UPDATES].as_text()
+    collectives = sorted(set(re.findall(r" (all-gather|all-reduce|all-to-all)\(", hlo)))
+    return states, metrics, collectives
+
+
+def largest_difference(a, b) -> float:
+    floats = [
+        (np.asarray(x, np.float64), np.asarray(y, np.float64))
+        for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True)
+        if np.issubdtype(np.asarray(x).dtype, np.floating)
+    ]
+    return max(float(np.nanmax(np.abs(x - y))) for x, y in floats)
+
+
+def compare(make_train, config, layouts):
+    learner = make_train(config)
+    ref_states, ref_metrics, _ = trained(learner, config, 1, "envs")
+    out = {}
+    for devices, layout in layouts:
+        states, metrics, collectives = trained(learner, config, devices, layout)
+        out[f"{layout}{devices}"] = {
+            "state": largest_difference(ref_states, states),
+            "metrics": largest_difference(ref_metrics, metrics),
+            "collectives": collectives,
+        }
+    return out
+
+
+def resume_matches(root: Path) -> bool:
+    """4 updates in one go ≡ 2, checkpoint, restore on the 4-device mesh, 2 more (bit for bit)."""
+    config = PPO_CONFIG.__class__(**{**PPO_CONFIG.__dict__, "total_env_steps": 16 * 8 * 4})
+    learner = ppo.make_train(config)
+    chunks = runner.SeedChunks(learner, make_placement(4, "envs"))
+    whole, split = RunFolder(root / "whole").create(), RunFolder(root / "split").create()
+    runner.train(chunks, config, QUIET, whole, "test")
+    first = RunConfig(**{**QUIET.__dict__, "stop_after_updates": 2})
+    runner.train(chunks, config, first, split, "test")
+    runner.train(chunks, config, QUIET, split, "test", resume=True)
+    abstract = chunks.abstract_state(runner.seed_keys(config.seed, config.num_seeds))
+    a = Checkpoints(whole.checkpoints_path, keep=3).restore(abstract)[1]
+    b = Checkpoints(split.checkpoints_path, keep=3).restore(abstract)[1]
+    sharded = a.hidden.sharding.spec == jax.sharding.PartitionSpec(None, "devices")
+    same = all(
+        np.array_equal(np.asarray(x), np.asarray(y))
+        for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True)
+    )
+    return sharded and same
+
+
+def cli_error(root: Path) -> tuple[int, str]:
+    """The trainer with 8 envs, 4 minibatches on 4 devices: the exit code and its stderr."""
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = cli.main(
+            ["toy-quick", "--num-envs", "8", "--run-dir", str(root / "bad"), "--progress", "off"]
+        )
+    return code, err.getvalue().strip()
+
+
+def main() -> None:
+    assert len(jax.devices()) == 4, jax.devices()
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        code, message = cli_error(root)
+        report = {
+            "ppo": compare(ppo.make_train, PPO_CONFIG, [(4, "envs"), (2, "seeds")]),
+            "hrl4in": compare(hrl4in.make_train, HRL_CONFIG, [(4, "envs")]),
+            "resume_matches": resume_matches(root),
+            "cli_code": code,
+            "cli_message": message,
+        }
+    print(json.dumps(report))
+    sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()
