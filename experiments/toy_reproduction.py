@@ -45,6 +45,10 @@ class Args:
     num_seeds: int = 7
     total_env_steps: int | None = None
     """Per seed, for both methods; default: each preset's own budget."""
+    hrl_env_steps: int | None = None
+    """Per seed, HRL4IN only (overrides total_env_steps)."""
+    ppo_env_steps: int | None = None
+    """Per seed, flat PPO only (overrides total_env_steps)."""
     runs_dir: str = "runs/toy_reproduction"
     out: str = str(RESULTS)
     stop_after_updates: int | None = None
@@ -65,8 +69,10 @@ def train_group(args: Args, name: str, preset: str) -> bool:
         argv = ["--resume", str(run_dir), *flags]
     else:
         argv = [preset, "--num-seeds", str(args.num_seeds), "--run-dir", str(run_dir), *flags]
-        if args.total_env_steps is not None:
-            argv += ["--total-env-steps", str(args.total_env_steps)]
+        steps = {"HRL4IN": args.hrl_env_steps, "flat PPO": args.ppo_env_steps}[name]
+        steps = args.total_env_steps if steps is None else steps
+        if steps is not None:
+            argv += ["--total-env-steps", str(steps)]
     if not _finished(run_dir):
         code = trainer.main(argv)
         if code != 0:
