@@ -84,7 +84,8 @@ def compare(make_train, config, layouts):
 
 
 def resume_matches(root: Path) -> bool:
-    """4 updates in one go ≡ 2, checkpoint, restore on the 4-device mesh, 2 more (bit for bit)."""
+    """4 updates in one go ≡ 2, checkpoint, restore on the 4-device mesh, 2 more (bit for bit);
+    the checkpoint also restores onto one device."""
     config = PPO_CONFIG.__class__(**{**PPO_CONFIG.__dict__, "total_env_steps": 16 * 8 * 4})
     learner = ppo.make_train(config)
     chunks = runner.SeedChunks(learner, make_placement(4, "envs"))
@@ -97,11 +98,13 @@ def resume_matches(root: Path) -> bool:
     a = Checkpoints(whole.checkpoints_path, keep=3).restore(abstract)[1]
     b = Checkpoints(split.checkpoints_path, keep=3).restore(abstract)[1]
     sharded = a.hidden.sharding.spec == jax.sharding.PartitionSpec(None, "devices")
+    one = runner.SeedChunks(learner).abstract_state(runner.seed_keys(config.seed, 2))
+    c = Checkpoints(whole.checkpoints_path, keep=3).restore(one)[1]  # as evaluation loads it
     same = all(
-        np.array_equal(np.asarray(x), np.asarray(y))
-        for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True)
+        np.array_equal(np.asarray(x), np.asarray(y)) and np.array_equal(np.asarray(x), z)
+        for x, y, z in zip(jax.tree.leaves(a), jax.tree.leaves(b), jax.tree.leaves(c), strict=True)
     )
-    return sharded and same
+    return sharded and c.hidden.sharding.num_devices == 1 and same
 
 
 def cli_error(root: Path) -> tuple[int, str]:
