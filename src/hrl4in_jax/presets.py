@@ -102,9 +102,20 @@ PRESETS: dict[str, Preset] = {
         ),
     ),
     # The no-argument default: HRL4IN that learns the full toy task in minutes on a laptop CPU.
-    # Small networks, the authors' LL settings with an HL lr of 1e-4 (1e-5 is too slow for this
-    # budget), the time limit terminal as in their code, and their optional potential shaping
-    # on: without it the first successes come too rarely for a CPU-sized run.
+    # Small networks, the authors' LL settings, the time limit terminal as in their code, and
+    # their optional potential shaping on: without it the first successes come too rarely for a
+    # CPU-sized run. The HL differs from the authors' (γ 0.999 once per option, lr 1e-5):
+    # - hl_return smdp with γ 0.99 per env step: with potential shaping and γ ≈ 1 per option the
+    #   HL's value is ≈ 10 + 0.1·Φ(s) whatever the path, so short paths earn nothing; γ^k per
+    #   option of k steps gives the flat learner's time pressure (γ 0.99 once per option was
+    #   worse: a seed collapsed to base-only);
+    # - lr 3e-4 (1e-5 is far too slow for this budget; 1e-4 solves later and longer).
+    # Measured on CPU (2 seeds × 4.1M, stochastic policy on all 5184 starts; success, then the
+    # mean success length as a multiple of the BFS optimum, seeds 0/1): the authors' HL with lr
+    # 1e-4 0.977/0.990 (best seed 9.06×; greedy 0.05 success); smdp γ 0.99 with lr 1e-4
+    # 0.985/1.000 at 9.05×/2.17×; smdp γ 0.99 with lr 3e-4 (this) 0.999/1.000 at 1.41×/1.75×,
+    # greedy 1.000/1.000 at 1.11×/1.26×; re-run by experiments/toy_reproduction.py (2 threads,
+    # so other bits): 1.000/1.000, best seed 1.27×, greedy 1.06×.
     "toy-hrl4in-quick": Preset(
         "HRL4IN on the toy env, small GRU, shaped reward; a few minutes on a laptop CPU",
         TrainConfig(
@@ -115,12 +126,51 @@ PRESETS: dict[str, Preset] = {
                 lr=1e-3, clip_eps=0.1, anneal_clip=True, ent_coef=0.03, num_minibatches=4
             ),
             hrl=HRLConfig(
-                hl=PPOConfig(lr=1e-4, gamma=0.999, clip_eps=0.1, ent_coef=0.03, num_minibatches=4),
+                hl=PPOConfig(lr=3e-4, gamma=0.99, clip_eps=0.1, ent_coef=0.03, num_minibatches=4),
+                hl_return="smdp",
             ),
             num_envs=32,
             num_steps=128,
             total_env_steps=4_096_000,
             chunk_updates=20,
+        ),
+    ),
+    # The GPU reproduction: 7 seeds vmapped in one program on one GPU in minutes. The learner of
+    # toy-hrl4in-quick (measured above) with 2× its envs and 4× its updates. What differs from
+    # the authors' toy settings (toy-hrl4in), and why:
+    # - GRU 64 / Dense 64 instead of 512 / 256: the task needs no more, and small GRUs are
+    #   launch-bound on a GPU, so 7 seeds cost about what one does;
+    # - potential shaping on, as in toy-hrl4in-quick (without it the CPU-scale HL collapsed);
+    # - 64 envs × 128 steps with minibatches of 8 whole env sequences (the quick preset's
+    #   minibatch) instead of 256 × 128: PPO's change per update is bounded, so the number of
+    #   updates is what limits learning. At equal env steps (4.2M, 1 seed) 256 envs × 128 in 32
+    #   minibatches reached 0.16 training success (0.31 with this HL) where 32 × 128 was at
+    #   0.94–0.98; 64 × 128 learns faster per update than 32 × 128 (training success 1.00 at
+    #   300 updates against 0.99/1.00 at 600);
+    # - the HL of toy-hrl4in-quick: smdp γ 0.99 per env step, lr 3e-4 (authors: γ 0.999 once
+    #   per option, lr 1e-5).
+    # Measured on CPU at half this budget (1000 updates = 8.2M steps, 2 seeds, all 5184 starts):
+    # success 1.000/1.000 at 1.57×/1.37× the BFS optimum sampling, 1.11×/1.14× greedy; seed 0's
+    # greedy HL picks base-only 76 %, arm-only 24 % and reaches 59 % of its subgoals. With HL lr
+    # 1e-4 instead: 1.26×/1.23×, greedy 1.06×/1.05×, but the HL degenerates to base+arm ≈ 100 %
+    # with 1–6 % subgoal success.
+    "toy-hrl4in-gpu": Preset(
+        "HRL4IN on the toy env, small GRU, shaped reward, 64 envs × 128; the 7-seed GPU run",
+        TrainConfig(
+            algo="hrl4in",
+            env=EnvConfig(timeout_terminal=True, shaped_reward=True),
+            network=NetworkConfig(hidden_size=64, gru_size=64),
+            ppo=PPOConfig(
+                lr=1e-3, clip_eps=0.1, anneal_clip=True, ent_coef=0.03, num_minibatches=8
+            ),
+            hrl=HRLConfig(
+                hl=PPOConfig(lr=3e-4, gamma=0.99, clip_eps=0.1, ent_coef=0.03, num_minibatches=8),
+                hl_return="smdp",
+            ),
+            num_envs=64,
+            num_steps=128,
+            total_env_steps=16_384_000,  # 2000 updates
+            chunk_updates=50,
         ),
     ),
 }
