@@ -1,31 +1,19 @@
 """Training on a mesh of 4 CPU devices equals 1 device up to float reduction order.
 
 Runs `multidevice_main.py` in a subprocess with `--xla_force_host_platform_device_count=4`
-(the device count is fixed when jax starts). Tolerance: 1e-5 absolute on every train-state
+(the device count is fixed when jax starts), started by `conftest.py` as soon as these tests are
+collected. Tolerance: 1e-5 absolute on every train-state
 leaf and metric after 3 updates (measured: ≤ 1.2e-7 on the states, ≤ 5e-6 on the metrics).
 """
-
-import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
 TOLERANCE = 1e-5
 
 
-@pytest.fixture(scope="module")
-def report():
-    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4")
-    env["JAX_PLATFORMS"] = "cpu"
-    script = Path(__file__).with_name("multidevice_main.py")
-    done = subprocess.run(
-        [sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=540
-    )
-    assert done.returncode == 0, done.stderr[-3000:]
-    return json.loads(done.stdout.strip().splitlines()[-1])
+@pytest.fixture
+def report(multidevice_report):
+    return multidevice_report
 
 
 @pytest.mark.parametrize(
