@@ -17,6 +17,36 @@ class Preset:
     config: TrainConfig
 
 
+def _with_batch(config: TrainConfig, num_envs: int, num_minibatches: int, **fields) -> TrainConfig:
+    """`config` with another env count and minibatch count (both levels), and other fields."""
+    minibatches = dict(num_minibatches=num_minibatches)
+    hl = dataclasses.replace(config.hrl.hl, **minibatches)
+    return dataclasses.replace(
+        config,
+        num_envs=num_envs,
+        ppo=dataclasses.replace(config.ppo, **minibatches),
+        hrl=dataclasses.replace(config.hrl, hl=hl),
+        **fields,
+    )
+
+
+_HRL4IN_QUICK = TrainConfig(
+    algo="hrl4in",
+    env=EnvConfig(timeout_terminal=True, shaped_reward=True),
+    network=NetworkConfig(hidden_size=64, gru_size=64),
+    ppo=PPOConfig(lr=1e-3, clip_eps=0.1, anneal_clip=True, ent_coef=0.03, num_minibatches=4),
+    hrl=HRLConfig(
+        hl=PPOConfig(lr=3e-4, gamma=0.99, clip_eps=0.1, ent_coef=0.03, num_minibatches=4),
+        hl_return="smdp",
+    ),
+    num_envs=32,
+    num_steps=128,
+    total_env_steps=4_096_000,
+    chunk_updates=20,
+)
+"""The learner of the CLI default (toy-hrl4in-quick, commented there), shared by toy-hrl4in-gpu."""
+
+
 PRESETS: dict[str, Preset] = {
     "toy-quick": Preset(
         "flat PPO on the toy env, small GRU, a few minutes on a laptop CPU",
@@ -118,22 +148,7 @@ PRESETS: dict[str, Preset] = {
     # so other bits): 1.000/1.000, best seed 1.27×, greedy 1.06×.
     "toy-hrl4in-quick": Preset(
         "HRL4IN on the toy env, small GRU, shaped reward; a few minutes on a laptop CPU",
-        TrainConfig(
-            algo="hrl4in",
-            env=EnvConfig(timeout_terminal=True, shaped_reward=True),
-            network=NetworkConfig(hidden_size=64, gru_size=64),
-            ppo=PPOConfig(
-                lr=1e-3, clip_eps=0.1, anneal_clip=True, ent_coef=0.03, num_minibatches=4
-            ),
-            hrl=HRLConfig(
-                hl=PPOConfig(lr=3e-4, gamma=0.99, clip_eps=0.1, ent_coef=0.03, num_minibatches=4),
-                hl_return="smdp",
-            ),
-            num_envs=32,
-            num_steps=128,
-            total_env_steps=4_096_000,
-            chunk_updates=20,
-        ),
+        _HRL4IN_QUICK,
     ),
     # The GPU reproduction: 7 seeds vmapped in one program on one GPU in minutes. The learner of
     # toy-hrl4in-quick (measured above) with 2× its envs and 4× its updates. What differs from
@@ -156,19 +171,10 @@ PRESETS: dict[str, Preset] = {
     # with 1–6 % subgoal success.
     "toy-hrl4in-gpu": Preset(
         "HRL4IN on the toy env, small GRU, shaped reward, 64 envs × 128; the 7-seed GPU run",
-        TrainConfig(
-            algo="hrl4in",
-            env=EnvConfig(timeout_terminal=True, shaped_reward=True),
-            network=NetworkConfig(hidden_size=64, gru_size=64),
-            ppo=PPOConfig(
-                lr=1e-3, clip_eps=0.1, anneal_clip=True, ent_coef=0.03, num_minibatches=8
-            ),
-            hrl=HRLConfig(
-                hl=PPOConfig(lr=3e-4, gamma=0.99, clip_eps=0.1, ent_coef=0.03, num_minibatches=8),
-                hl_return="smdp",
-            ),
+        _with_batch(
+            _HRL4IN_QUICK,
             num_envs=64,
-            num_steps=128,
+            num_minibatches=8,
             total_env_steps=16_384_000,  # 2000 updates
             chunk_updates=50,
         ),
