@@ -10,22 +10,12 @@ from hrl4in_jax.rl.ppo_update import make_optimizer, ppo_epochs
 T, N, M, E = 5, 8, 4, 3
 
 
-def test_each_epoch_partitions_the_envs_with_their_own_hidden_states():
-    ids = jnp.arange(N)
-    batch = {
-        "env": jnp.broadcast_to(ids, (T, N)),
-        "t": jnp.broadcast_to(jnp.arange(T)[:, None], (T, N)),
-    }
-    hidden0 = {"env": ids.astype(jnp.float32)}
+def recording_epochs(key, loss_fn, hidden0, batch, num_epochs, num_minibatches):
+    """`ppo_epochs` metrics over one zero parameter, for losses that record what they see."""
     params = {"w": jnp.zeros(())}
-
-    def loss_fn(p, h, mb):
-        loss = p["w"] ** 2 + jnp.sum(mb["env"]) * 0.0
-        return loss, {"env": mb["env"], "t": mb["t"], "hidden": h["env"]}
-
     opt = make_optimizer(0.5)
-    _, _, m = ppo_epochs(
-        jax.random.PRNGKey(0),
+    _, _, metrics = ppo_epochs(
+        key,
         params,
         opt.init(params),
         opt,
@@ -33,9 +23,25 @@ def test_each_epoch_partitions_the_envs_with_their_own_hidden_states():
         hidden0,
         batch,
         lr=1e-3,
-        num_epochs=E,
-        num_minibatches=M,
+        num_epochs=num_epochs,
+        num_minibatches=num_minibatches,
     )
+    return metrics
+
+
+def test_each_epoch_partitions_the_envs_with_their_own_hidden_states():
+    ids = jnp.arange(N)
+    batch = {
+        "env": jnp.broadcast_to(ids, (T, N)),
+        "t": jnp.broadcast_to(jnp.arange(T)[:, None], (T, N)),
+    }
+    hidden0 = {"env": ids.astype(jnp.float32)}
+
+    def loss_fn(p, h, mb):
+        loss = p["w"] ** 2 + jnp.sum(mb["env"]) * 0.0
+        return loss, {"env": mb["env"], "t": mb["t"], "hidden": h["env"]}
+
+    m = recording_epochs(jax.random.PRNGKey(0), loss_fn, hidden0, batch, E, M)
     env = np.asarray(m["env"])  # [E, M, T, N/M]
     assert env.shape == (E, M, T, N // M)
     for e in range(E):
@@ -51,24 +57,11 @@ def test_every_minibatch_takes_one_env_of_each_group_of_neighbours():
     n, m = 24, 4
     hidden0 = {"env": jnp.arange(n)}
     batch = {"env": jnp.broadcast_to(jnp.arange(n), (T, n))}
-    params = {"w": jnp.zeros(())}
 
     def loss_fn(p, h, mb):
         return p["w"] ** 2, {"env": h["env"]}
 
-    opt = make_optimizer(0.5)
-    _, _, metrics = ppo_epochs(
-        jax.random.PRNGKey(3),
-        params,
-        opt.init(params),
-        opt,
-        loss_fn,
-        hidden0,
-        batch,
-        lr=1e-3,
-        num_epochs=8,
-        num_minibatches=m,
-    )
+    metrics = recording_epochs(jax.random.PRNGKey(3), loss_fn, hidden0, batch, 8, m)
     env = np.asarray(metrics["env"])  # [E, M, N/M]: the envs of each minibatch
     np.testing.assert_array_equal(env // m, np.broadcast_to(np.arange(n // m), env.shape))
     members = env % m  # [E, M, N/M]: each group's members spread over the minibatches
