@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 from typing import Annotated, Literal
 
+import jax
 import tyro
 
 from hrl4in_jax.config import TrainConfig
@@ -105,7 +106,7 @@ def prepare(preset: str, train: TrainConfig, run: RunConfig) -> tuple[RunFolder,
     """
     primary = distributed.is_primary()
     if run.resume is None:
-        if run.run_dir is None and not primary:
+        if run.run_dir is None and jax.process_count() > 1:
             raise ValueError(
                 "run_dir: a multi-process run needs --run-dir, the same on every process"
             )

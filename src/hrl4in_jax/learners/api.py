@@ -14,6 +14,11 @@ import jax
 Metrics = dict[str, jax.Array]
 
 
+def nothing_env_batched(state: Any) -> Any:
+    """For learners without an env batch in their state: every leaf is replicated."""
+    return jax.tree.map(lambda _: False, state)
+
+
 class Learner(NamedTuple):
     """`init(key) -> train_state`; `update(train_state) -> (train_state, metrics)`.
 
@@ -24,14 +29,9 @@ class Learner(NamedTuple):
 
     init: Callable[[jax.Array], Any]
     update: Callable[[Any], tuple[Any, Metrics]]
-    env_batched: Callable[[Any], Any] | None = None
+    env_batched: Callable[[Any], Any] = nothing_env_batched
     """`env_batched(train_state)`: bools like the state, True on the leaves whose leading axis is
-    the env batch (what a mesh splits over devices); None: no leaf is."""
-
-
-def nothing_env_batched(state: Any) -> Any:
-    """For learners without an env batch in their state: every leaf is replicated."""
-    return jax.tree.map(lambda _: False, state)
+    the env batch (what a mesh splits over devices); by default no leaf is."""
 
 
 def env_batched_fields(state: Any, batched: Any) -> Any:

@@ -150,9 +150,7 @@ class ActorCritic(nn.Module):
         return jnp.zeros((batch, self.gru_size), jnp.float32)
 
 
-def split_observations(
-    obs: dict[str, jax.Array], lead: int = 1
-) -> tuple[list[str], list[str]]:
+def split_observations(obs: dict[str, jax.Array], lead: int = 1) -> tuple[list[str], list[str]]:
     """Sorted keys of the vector (`[*L, D]`) and spatial (`[*L, H, W, C]`) observations, for
     `lead` leading batch axes L."""
     vector, spatial = [], []
@@ -162,7 +160,7 @@ def split_observations(
         elif obs[k].ndim == lead + 3:
             spatial.append(k)
         else:
-            batch = ", ".join(["T", "batch"][-lead:]) if lead <= 2 else "..."
+            batch = "T, batch" if lead == 2 else "batch"
             raise ValueError(
                 f"obs[{k!r}]: expected shape [{batch}, dim] or [{batch}, H, W, C], "
                 f"got {obs[k].shape}"

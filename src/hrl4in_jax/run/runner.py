@@ -17,7 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from hrl4in_jax.config import TrainConfig
-from hrl4in_jax.learners.api import Learner, nothing_env_batched, run_updates
+from hrl4in_jax.learners.api import Learner, run_updates
 from hrl4in_jax.run import distributed
 from hrl4in_jax.run.checkpoints import Checkpoints
 from hrl4in_jax.run.metrics_log import (
@@ -60,7 +60,6 @@ class SeedChunks:
         self.placement = placement or make_placement(1)
         self._init = jax.vmap(learner.init)
         self._compiled: dict[int, Any] = {}
-        self._init_compiled = None
         self.compile_s = 0.0
 
     @property
@@ -70,9 +69,10 @@ class SeedChunks:
 
     def shardings(self, keys: jax.Array) -> Any:
         """The sharding of every leaf of the seed-stacked train state."""
-        abstract = jax.eval_shape(self._init, keys)
-        batched = self._learner.env_batched or nothing_env_batched
-        return self.placement.state_shardings(abstract, batched(abstract))
+        return self._shardings_of(jax.eval_shape(self._init, keys))
+
+    def _shardings_of(self, abstract: Any) -> Any:
+        return self.placement.state_shardings(abstract, self._learner.env_batched(abstract))
 
     def init(self, keys: jax.Array) -> Any:
         """Fresh states, laid out on the mesh as restored checkpoints are, so that a fresh and a
@@ -86,7 +86,7 @@ class SeedChunks:
         return jax.tree.map(
             lambda a, s: jax.ShapeDtypeStruct(a.shape, a.dtype, sharding=s),
             abstract,
-            self.shardings(keys),
+            self._shardings_of(abstract),
         )
 
     def run(self, states: Any, num_updates: int) -> tuple[Any, dict[str, np.ndarray], np.ndarray]:
