@@ -104,13 +104,19 @@ def evaluate_group(args: Args, name: str) -> dict:
     }
 
 
+def best_seed(per_seed: list[dict]) -> int:
+    """The seed with the highest success; among equals, the shortest successful episodes."""
+    keys = [(-s["success_rate"], np.nan_to_num(s["success_length"], nan=np.inf)) for s in per_seed]
+    return min(range(len(keys)), key=keys.__getitem__)
+
+
 def figures(args: Args, groups: dict[str, dict], out: Path) -> None:
     """Learning curves of both groups, and the best HRL4IN seed's embodiment heatmap and one
     trajectory with its subgoals (a start in the left room, solved)."""
     runs = {name: Path(args.runs_dir) / FOLDERS[name] for name in groups}
     plots.learning_curves(runs, ("success", "episode_return"), path=out / "learning_curves.png")
     hrl = groups["HRL4IN"]
-    best = int(np.argmax([s["success_rate"] for s in hrl["stochastic"]]))
+    best = best_seed(hrl["stochastic"])
     records = seed_records(hrl["records"], best)
     usage = selector_usage_by_cell(records)
     title = f"HRL4IN seed {best}: P(selector) by cell over all 5184 starts"
@@ -135,7 +141,7 @@ def table(args: Args, groups: dict[str, dict]) -> tuple[str, dict]:
     for name, g in groups.items():
         success = np.array([s["success_rate"] for s in g["stochastic"]])
         solved = int(np.sum(success >= args.solved_threshold))
-        best = int(np.argmax(success))
+        best = best_seed(g["stochastic"])
         b, gb = g["stochastic"][best], g["greedy"][best]
         train = g["train_summary"]
         rows.append(
@@ -150,6 +156,7 @@ def table(args: Args, groups: dict[str, dict]) -> tuple[str, dict]:
             "solved": solved,
             "seeds": len(success),
             "success_per_seed": success.tolist(),
+            "length_ratio_per_seed": [s["length_ratio"] for s in g["stochastic"]],
             "best_seed": best,
             "best": b,
             "best_greedy": gb,
@@ -159,7 +166,8 @@ def table(args: Args, groups: dict[str, dict]) -> tuple[str, dict]:
     note = (
         f"\nSolved: success ≥ {args.solved_threshold} over all 5184 starts (stochastic policy). "
         f"Episode length over successful episodes; × optimum is the ratio to the BFS optimum "
-        f"over the same starts. Device: {device}.\n"
+        f"over the same starts. Best seed: the highest success, ties broken by the shorter "
+        f"episodes. Device: {device}.\n"
     )
     return "\n".join(rows) + "\n" + note, {"device": device, "groups": data}
 
