@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The GPU measurements of RESULTS.md in one time-boxed call on the device machine:
+#   DEADLINE=480 bash benchmarks/gpu_sweep.sh        (carry .wheels; results under $OUT)
+# Each benchmark is capped by what is left of DEADLINE seconds, most-wanted first, so a short
+# lease still returns the headline figures; JSON lines go to $OUT/bench.jsonl.
+set -u
+DEADLINE=${DEADLINE:-480}
+OUT=${OUT:-gpu_out}
+mkdir -p "$OUT"
+source benchmarks/gpu_setup.sh > "$OUT/setup.log" 2>&1
+cat "$OUT/setup.log"
+export XLA_PYTHON_CLIENT_PREALLOCATE=false
+J="$OUT/bench.jsonl"
+T=benchmarks/train_throughput.py
+SGD=(--num-steps 128 --min-seconds 2 --updates-per-call 1 --peak-tflops 495)
+
+capped() {  # capped SECONDS CMD...: runs CMD for at most SECONDS, or what DEADLINE leaves
+  local t=$1; shift
+  local left=$((DEADLINE - SECONDS))
+  [ "$t" -gt "$left" ] && t=$left
+  if [ "$t" -lt 15 ]; then echo "== skipped: $*" >&2; return; fi
+  echo "== $SECONDS s (cap $t s): $*" >&2
+  timeout -s TERM -k 10 "$t" "$@"
+}
+bench() { capped "$1" python "${@:2}" 2>>"$OUT/err.log" | tee -a "$J"; }
+
+bench 70 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 8 "${SGD[@]}"
+bench 90 benchmarks/door_env.py --batches 16384 65536 --depths 0 --steps 20
+# One chunk or two of the 7-seed GPU reproduction preset: its per-chunk wall time.
+capped 70 python -m hrl4in_jax.train toy-hrl4in-gpu --num-seeds 7 --run-dir /tmp/probe \
+  --progress lines --no-log-tensorboard > "$OUT/probe.log" 2>&1
+cp /tmp/probe/metrics.jsonl "$OUT/probe_metrics.jsonl" 2>/dev/null
+bench 80 $T --algo ppo --envs 64 1024 16384 --gru 128 512 --minibatches 8 "${SGD[@]}" --min-seconds 1
+bench 70 benchmarks/door_env.py --batches 4096 16384 --depths 64 --steps 20
+bench 40 benchmarks/door_env.py --batches 4096 --depths 16 32 --steps 20
+bench 30 $T --algo ppo --envs 1024 --gru 512 --num-seeds 4 --minibatches 8 "${SGD[@]}"
+bench 60 $T --algo hrl4in --envs 16384 32768 --gru 512 --minibatches 4 "${SGD[@]}"
+echo "== done at $SECONDS s" >&2

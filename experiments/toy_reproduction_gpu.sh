@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The 7 + 7-seed toy reproduction on the device machine, time-boxed to DEADLINE seconds:
+#   DEADLINE=540 bash experiments/toy_reproduction_gpu.sh      (carry .wheels and runs/toy_gpu)
+# SIGTERM makes the trainer stop after its chunk with a checkpoint; the run folders come back in
+# $OUT/runs_toy_gpu.tgz so the next call (carrying runs/toy_gpu) resumes where this one stopped.
+set -u
+DEADLINE=${DEADLINE:-540}
+OUT=${OUT:-gpu_out}
+mkdir -p "$OUT"
+source benchmarks/gpu_setup.sh > "$OUT/setup.log" 2>&1
+cat "$OUT/setup.log"
+export XLA_PYTHON_CLIENT_PREALLOCATE=false
+timeout -s TERM -k 40 $((DEADLINE - SECONDS - 60)) python experiments/toy_reproduction.py \
+  --hrl-preset toy-hrl4in-gpu --ppo-preset toy-quick --runs-dir runs/toy_gpu \
+  --out experiments/results/toy > "$OUT/repro.log" 2>&1
+echo "exit $? at $SECONDS s"
+grep -v " steps/s " "$OUT/repro.log" | tail -30
+cp -r experiments/results/toy "$OUT/toy" 2>/dev/null
+tar czf "$OUT/runs_toy_gpu.tgz" runs/toy_gpu
