@@ -4,13 +4,17 @@
 # flax, optax, chex and orbax but no registry access; download the wheels here first with
 #   pip download --only-binary=:all: --python-version 3.12 --platform manylinux_2_28_x86_64 \
 #     --no-deps -d .wheels mujoco==3.17.0 mujoco-mjx==3.17.0 trimesh tyro ...
+# Logs go to $OUT/setup.log (OUT defaults to gpu_out/); the device line is also printed.
+OUT=${OUT:-gpu_out}
+mkdir -p "$OUT"
 target="$(mktemp -d)"
-pip install -q --no-index --no-deps --target "$target" .wheels/*.whl
+pip install -q --no-index --no-deps --target "$target" .wheels/*.whl > "$OUT/setup.log" 2>&1
 mkdir -p "$target/hrl4in_jax"
 # Mirror the package layout of an installed wheel (src/hrl4in_jax + envs + mjcf).
 cp -r src/hrl4in_jax/. "$target/hrl4in_jax/"
 cp -r envs "$target/hrl4in_jax/envs"
 cp -r mjcf "$target/hrl4in_jax/mjcf"
 export PYTHONPATH="$target${PYTHONPATH:+:$PYTHONPATH}"
-python -c "import jax, sys; print('python', sys.version.split()[0], 'jax', jax.__version__, jax.devices())"
-nvidia-smi --query-gpu=name,memory.total --format=csv,noheader || true
+export XLA_PYTHON_CLIENT_PREALLOCATE=false  # allocate what a run needs, not 75 % up front
+python -c "import jax, sys; print('python', sys.version.split()[0], 'jax', jax.__version__, jax.devices())" 2>&1 | tee -a "$OUT/setup.log"
+nvidia-smi --query-gpu=name,memory.total --format=csv,noheader 2>&1 | tee -a "$OUT/setup.log"

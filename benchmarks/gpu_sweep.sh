@@ -5,11 +5,7 @@
 # lease still returns the headline figures; JSON lines go to $OUT/bench.jsonl.
 set -u
 DEADLINE=${DEADLINE:-480}
-OUT=${OUT:-gpu_out}
-mkdir -p "$OUT"
-source benchmarks/gpu_setup.sh > "$OUT/setup.log" 2>&1
-cat "$OUT/setup.log"
-export XLA_PYTHON_CLIENT_PREALLOCATE=false
+source benchmarks/gpu_setup.sh
 J="$OUT/bench.jsonl"
 T=benchmarks/train_throughput.py
 SGD=(--num-steps 128 --min-seconds 2 --updates-per-call 1 --peak-tflops 495)

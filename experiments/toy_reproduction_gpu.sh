@@ -5,11 +5,7 @@
 # $OUT/runs_toy_gpu.tgz so the next call (carrying runs/toy_gpu) resumes where this one stopped.
 set -u
 DEADLINE=${DEADLINE:-540}
-OUT=${OUT:-gpu_out}
-mkdir -p "$OUT"
-source benchmarks/gpu_setup.sh > "$OUT/setup.log" 2>&1
-cat "$OUT/setup.log"
-export XLA_PYTHON_CLIENT_PREALLOCATE=false
+source benchmarks/gpu_setup.sh
 timeout -s TERM -k 40 $((DEADLINE - SECONDS - 60)) python experiments/toy_reproduction.py \
   --hrl-preset toy-hrl4in-gpu --ppo-preset toy-quick --runs-dir runs/toy_gpu \
   --out experiments/results/toy > "$OUT/repro.log" 2>&1
