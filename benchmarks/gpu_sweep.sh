@@ -20,9 +20,10 @@ capped() {  # capped SECONDS CMD...: runs CMD for at most SECONDS, or what DEADL
 }
 bench() { capped "$1" python "${@:2}" 2>>"$OUT/err.log" | tee -a "$J"; }
 
-# Flat PPO first: its env-count sweep over seeds is all that issues 3 and 7 still lack.
-bench 80 $T --algo ppo --envs 64 1024 16384 --gru 128 512 --minibatches 8 "${SGD[@]}" --min-seconds 1
-bench 30 $T --algo ppo --envs 1024 --gru 512 --num-seeds 4 --minibatches 8 "${SGD[@]}"
+# Flat PPO first: GRU 512 over env counts and seeds is all that issue 3 still lacks (GRU 128 at
+# 64/1024/16384 and GRU 512 at 64 were measured in session 4).
+bench 60 $T --algo ppo --envs 1024 16384 --gru 512 --minibatches 8 "${SGD[@]}" --min-seconds 1
+bench 45 $T --algo ppo --envs 1024 --gru 512 --num-seeds 4 --minibatches 8 "${SGD[@]}"
 bench 70 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 8 "${SGD[@]}"
 bench 90 benchmarks/door_env.py --batches 16384 65536 --depths 0 --steps 20
 # One chunk or two of the 7-seed GPU reproduction preset: its per-chunk wall time.
