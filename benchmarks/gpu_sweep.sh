@@ -8,7 +8,7 @@ DEADLINE=${DEADLINE:-480}
 source benchmarks/gpu_setup.sh
 J="$OUT/bench.jsonl"
 T=benchmarks/train_throughput.py
-SGD=(--num-steps 128 --min-seconds 2 --updates-per-call 1 --peak-tflops 495)
+SGD=(--num-steps 128 --updates-per-call 1 --peak-tflops 495)
 
 capped() {  # capped SECONDS CMD...: runs CMD for at most SECONDS, or what DEADLINE leaves
   local t=$1; shift
@@ -23,8 +23,8 @@ bench() { capped "$1" python "${@:2}" 2>>"$OUT/err.log" | tee -a "$J"; }
 # Flat PPO first: GRU 512 over env counts and seeds is all that issue 3 still lacks (GRU 128 at
 # 64/1024/16384 and GRU 512 at 64 were measured in session 4).
 bench 60 $T --algo ppo --envs 1024 16384 --gru 512 --minibatches 8 "${SGD[@]}" --min-seconds 1
-bench 45 $T --algo ppo --envs 1024 --gru 512 --num-seeds 4 --minibatches 8 "${SGD[@]}"
-bench 70 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 8 "${SGD[@]}"
+bench 45 $T --algo ppo --envs 1024 --gru 512 --num-seeds 4 --minibatches 8 "${SGD[@]}" --min-seconds 2
+bench 70 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 8 "${SGD[@]}" --min-seconds 2
 bench 90 benchmarks/door_env.py --batches 16384 65536 --depths 0 --steps 20
 # One chunk or two of the 7-seed GPU reproduction preset: its per-chunk wall time.
 capped 70 python -m hrl4in_jax.train toy-hrl4in-gpu --num-seeds 7 --run-dir /tmp/probe \
@@ -32,5 +32,5 @@ capped 70 python -m hrl4in_jax.train toy-hrl4in-gpu --num-seeds 7 --run-dir /tmp
 cp /tmp/probe/metrics.jsonl "$OUT/probe_metrics.jsonl" 2>/dev/null
 bench 70 benchmarks/door_env.py --batches 4096 16384 --depths 64 --steps 20
 bench 40 benchmarks/door_env.py --batches 4096 --depths 16 32 --steps 20
-bench 60 $T --algo hrl4in --envs 16384 32768 --gru 512 --minibatches 4 "${SGD[@]}"
+bench 60 $T --algo hrl4in --envs 16384 32768 --gru 512 --minibatches 4 "${SGD[@]}" --min-seconds 2
 echo "== done at $SECONDS s" >&2
