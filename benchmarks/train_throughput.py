@@ -128,7 +128,12 @@ def main() -> None:
     parser.add_argument("--minibatches", type=int, default=8)
     parser.add_argument("--updates-per-call", type=int, default=2)
     parser.add_argument("--min-seconds", type=float, default=5.0)
-    parser.add_argument("--peak-tflops", type=float, default=None, help="device peak, for a %")
+    parser.add_argument(
+        "--peak-tflops",
+        type=float,
+        default=None,
+        help="the device's peak TFLOP/s, to report the fraction of it reached",
+    )
     parser.add_argument("--devices", type=int, nargs="+", default=[1], help="mesh sizes to run")
     parser.add_argument("--layout", choices=("envs", "seeds"), default="envs")
     parser.add_argument(
