@@ -1,4 +1,4 @@
-"""Regression: HRL4IN vmapped over seeds deadlocked in jaxlib 0.10's CPU runtime (GRU ≥ 64)."""
+"""Regressions: programs vmapped over seeds that deadlocked in jaxlib 0.10's CPU runtime."""
 
 import os
 import subprocess
@@ -22,15 +22,35 @@ print("finished")
 
 
 def test_two_seed_hrl4in_update_finishes_on_cpu():
+    _finishes(SCRIPT)
+
+
+INIT_SCRIPT = """
+import dataclasses, jax
+from hrl4in_jax.presets import PRESETS
+from hrl4in_jax.learners import ppo
+from hrl4in_jax.run.runner import SeedChunks, seed_keys
+cfg = dataclasses.replace(PRESETS["toy-ppo"].config, num_envs=8, num_seeds=4)
+jax.block_until_ready(SeedChunks(ppo.make_train(cfg)).init(seed_keys(0, 4)))
+print("finished")
+"""
+
+
+def _finishes(script: str) -> None:
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
     run = subprocess.run(
-        [sys.executable, "-c", SCRIPT],
+        [sys.executable, "-c", script],
         env=dict(env, JAX_PLATFORMS="cpu"),
         capture_output=True,
         text=True,
         timeout=240,
     )
     assert "finished" in run.stdout, run.stderr[-2000:]
+
+
+def test_four_seed_init_with_dense_256_finishes_on_cpu():
+    """Batched QRs of the orthogonal init (4 seeds, toy-ppo's Dense 256) used to hang."""
+    _finishes(INIT_SCRIPT)
 
 
 def test_flag_is_added_once_and_a_users_setting_wins(monkeypatch):

@@ -58,7 +58,10 @@ class SeedChunks:
     def __init__(self, learner: Learner, placement: Placement | None = None):
         self._learner = learner
         self.placement = placement or make_placement(1)
-        self._init = jax.vmap(learner.init)
+        # Seeds one after another (same values as vmap): under vmap the orthogonal inits become
+        # batched LAPACK QRs, and jaxlib 0.10's CPU runtime deadlocks when two of them split
+        # their batch over an intra-op pool that they both occupy (2 cores, 4+ seeds, Dense 256).
+        self._init = lambda keys: jax.lax.map(learner.init, keys)
         self._compiled: dict[int, Any] = {}
         self.compile_s = 0.0
 
