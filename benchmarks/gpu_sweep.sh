@@ -25,10 +25,11 @@ bench() { capped "$1" python "${@:2}" 2>>"$OUT/err.log" | tee -a "$J"; }
 bench 60 $T --algo ppo --envs 1024 16384 --gru 512 --minibatches 8 "${SGD[@]}" --min-seconds 1
 bench 45 $T --algo ppo --envs 1024 --gru 512 --num-seeds 4 --minibatches 8 "${SGD[@]}" --min-seconds 2
 bench 70 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 8 "${SGD[@]}" --min-seconds 2
+bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 4 "${SGD[@]}" --min-seconds 2
 bench 90 benchmarks/door_env.py --batches 16384 65536 --depths 0 --steps 20
 bench 70 benchmarks/door_env.py --batches 4096 16384 --depths 64 --steps 20
 bench 40 benchmarks/door_env.py --batches 4096 --depths 16 32 --steps 20
-bench 60 $T --algo hrl4in --envs 16384 32768 --gru 512 --minibatches 4 "${SGD[@]}" --min-seconds 2
+bench 50 $T --algo hrl4in --envs 32768 --gru 512 --minibatches 4 "${SGD[@]}" --min-seconds 2
 # One chunk or two of the 7-seed GPU reproduction preset: its per-chunk wall time.
 capped 70 python -m hrl4in_jax.train toy-hrl4in-gpu --num-seeds 7 --run-dir /tmp/probe \
   --progress lines --no-log-tensorboard > "$OUT/probe.log" 2>&1
