@@ -49,7 +49,8 @@ def finite_per_seed(train_state: Any) -> jax.Array:
 
 
 class SeedChunks:
-    """The learner vmapped over seeds: `init(keys)` and `run(states, k)`, each compiled once.
+    """The learner over seeds: `init(keys)` (seed by seed) and `run(states, k)` (vmapped), each
+    compiled once.
 
     The states live on `placement`'s mesh (default: the first device alone); metrics and the
     finite flags come back replicated, so every process can read them.
