@@ -134,7 +134,7 @@ def table(args: Args, groups: dict[str, dict]) -> tuple[str, dict]:
     header = (
         "| method | preset | seeds solved | best seed: success | best seed: episode length "
         "(× optimum) | greedy best: success, length (× optimum) | env steps per seed | "
-        "wall-clock (all seeds) |"
+        "training wall-clock (all seeds) |"
     )
     rows.append(header)
     rows.append("|" + "---|" * 8)
@@ -144,12 +144,13 @@ def table(args: Args, groups: dict[str, dict]) -> tuple[str, dict]:
         best = best_seed(g["stochastic"])
         b, gb = g["stochastic"][best], g["greedy"][best]
         train = g["train_summary"]
+        wall_s = train.get("run_wall_s", train["wall_s"])  # all invocations of a resumed run
         rows.append(
             f"| {name} | `{g['preset']}` | {solved}/{len(success)} | {b['success_rate']:.3f} | "
             f"{b['success_length']:.2f} ({b['length_ratio']:.3f}×) | "
             f"{gb['success_rate']:.3f}, {gb['success_length']:.2f} "
             f"({gb['length_ratio']:.3f}×) | {train['env_steps_per_seed']:,} | "
-            f"{train['wall_s']:.0f} s |"
+            f"{wall_s:.0f} s |"
         )
         data[name] = {
             "preset": g["preset"],
@@ -161,7 +162,7 @@ def table(args: Args, groups: dict[str, dict]) -> tuple[str, dict]:
             "best": b,
             "best_greedy": gb,
             "env_steps_per_seed": train["env_steps_per_seed"],
-            "wall_s": train["wall_s"],
+            "wall_s": wall_s,
         }
     note = (
         f"\nSolved: success ≥ {args.solved_threshold} over all 5184 starts (stochastic policy). "

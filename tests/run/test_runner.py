@@ -72,8 +72,12 @@ def test_resume_continues_the_identical_trajectory(tmp_path, chunks):
     second = runner.train(fresh, config, QUIET, split, "test", resume=True)
     assert second["status"] == "complete" and second["updates"] == 8
     assert_trees_equal(latest_state(split, learner, config), latest_state(whole, learner, config))
-    updates = [json.loads(line)["update"] for line in split.metrics_path.read_text().splitlines()]
-    assert updates == [3, 4, 7, 8]
+    records = [json.loads(line) for line in split.metrics_path.read_text().splitlines()]
+    assert [r["update"] for r in records] == [3, 4, 7, 8]
+    earlier = records[1]["run_wall_s"]  # the first invocation's, at its checkpoint
+    assert 0 < earlier <= first["run_wall_s"] == first["wall_s"]
+    assert second["run_wall_s"] == pytest.approx(earlier + second["wall_s"], abs=2e-3)
+    assert records[2]["run_wall_s"] == pytest.approx(earlier + records[2]["wall_s"], abs=2e-3)
 
 
 def test_resume_drops_log_lines_written_after_the_checkpoint(tmp_path, chunks):

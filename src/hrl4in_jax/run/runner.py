@@ -142,7 +142,8 @@ def train(
 
     The summary's `status` is `complete`, `stopped` (by `run.stop_after_updates`), `interrupted`
     (Ctrl-C or SIGTERM; the last finished chunk is saved) or `nonfinite` (nothing of that chunk
-    is saved).
+    is saved). `wall_s` is this invocation's wall-clock; `run_wall_s` (also on every log line)
+    adds that of the earlier invocations, up to the checkpoint this one resumed from.
     """
     keys = seed_keys(config.seed, config.num_seeds)
     primary = distributed.is_primary()
@@ -171,6 +172,7 @@ def train(
     )
     records = read_records(folder.metrics_path)
     last = records[-1] if records else None
+    earlier_s = _earlier_wall_s(last) if resume else 0.0
     saved = resumed_at
     status, message = "complete", ""
     start, run_s, chunk_index = time.perf_counter(), 0.0, 0
@@ -197,6 +199,7 @@ def train(
                         "update": done,
                         "env_steps": done * spu,
                         "wall_s": round(time.perf_counter() - start, 3),
+                        "run_wall_s": round(earlier_s + time.perf_counter() - start, 3),
                         "chunk_s": round(chunk_s, 4),
                         "steps_per_s": round(k * spu * n / chunk_s, 1),
                     }
@@ -232,6 +235,7 @@ def train(
         "env_steps_per_seed": done * spu,
         "num_seeds": n,
         "wall_s": round(time.perf_counter() - start, 3),
+        "run_wall_s": round(earlier_s + time.perf_counter() - start, 3),
         "compile_s": round(chunks.compile_s, 3),
         "steps_per_s": round(trained * spu * n / run_s, 1) if run_s > 0 else None,
         "success": last.get("success"),
@@ -245,6 +249,12 @@ def train(
     if primary:
         folder.write_summary(summary)
     return summary
+
+
+def _earlier_wall_s(record: dict[str, Any] | None) -> float:
+    """Wall-clock of the invocations before a resume, up to its checkpoint's log line."""
+    record = record or {}
+    return float(record.get("run_wall_s", record.get("wall_s", 0.0)))
 
 
 def _scores(record: dict[str, Any] | None) -> tuple[float, float]:
