@@ -68,7 +68,7 @@ def throughput(batch: int, depth: int, steps: int, repeats: int) -> dict:
 
 def stability(seconds: float = 4.0) -> list[dict]:
     """Base and EE drift vs a 0.005 s reference under the same commands (CPU MuJoCo)."""
-    env = DoorEnv()
+    env = DoorEnv(depth_resolution=None)
     ids = env.ids
     n_steps = int(round(seconds / C.CONTROL_DT_S))
     t = np.arange(n_steps)[:, None] * C.CONTROL_DT_S

@@ -71,6 +71,9 @@ STAGE_BONUS = REWARD_WEIGHTS["success"] / 2.0  # optional, paid when the phase a
 # Observation normalisers.
 POSITION_SCALE_M = 4.5  # one isotropic scale for every position, so distances stay Euclidean
 DEPTH_MAX_M = 5.0
+# Depth image side (pixels) unless asked otherwise: the cheapest resolution measured on an H100
+# (benchmarks/RESULTS.md, "Door env"); the paper's 64x64 halves the env's throughput.
+DEFAULT_DEPTH_RESOLUTION = 16
 
 # HRL4IN interface (spec hrl4in.md, door_env.md).
 SUBGOAL_TOLERANCE_M = 0.05

@@ -33,13 +33,13 @@ class DoorEnv(Env):
 
     Actions are 7 normalised velocity commands in [-1, 1] (2 wheels, 5 arm joints), clipped
     inside jit; `validate`/`checked_step` raise instead. One step is 0.1 s: `substeps` physics
-    steps of the model's timestep. `depth_resolution` (None = off) adds a square ray-cast depth
-    image `obs["depth"]`. `stage_bonus` pays +15 whenever the task phase advances.
+    steps of the model's timestep. `depth_resolution` (None = off; default 16) adds a square
+    ray-cast depth image `obs["depth"]`. `stage_bonus` pays +15 whenever the task phase advances.
     """
 
     def __init__(
         self,
-        depth_resolution: int | None = None,
+        depth_resolution: int | None = C.DEFAULT_DEPTH_RESOLUTION,
         max_steps: int = C.MAX_EPISODE_STEPS,
         stage_bonus: bool = False,
         model: mujoco.MjModel | None = None,

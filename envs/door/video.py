@@ -89,7 +89,7 @@ def main(argv: Sequence[str] | None = None) -> None:
 
     from hrl4in_jax.envs.door import DoorEnv, ScriptedExpert
 
-    env = DoorEnv()
+    env = DoorEnv(depth_resolution=None)  # the video renders the scene, not the depth
     qpos = rollout_qpos(env, ScriptedExpert(env), args.yaw)
     frames = render_frames(env.model, qpos, args.width, args.height)
     print(f"wrote {write_mp4(frames, args.out)} ({len(frames)} frames)")

@@ -1,6 +1,7 @@
 """Door env fixtures: one env and its jitted reset/step, compiled once per test session.
 
-MJX compiles slowly on CPU (~30 s per function), so every door test reuses these.
+MJX compiles slowly on CPU (~30 s per function), so every door test reuses these. The shared
+env has no depth image (its tests call `observations.depth_image` directly), to keep compiles short.
 """
 
 import jax
@@ -11,7 +12,7 @@ from hrl4in_jax.envs.door import DoorEnv, ScriptedExpert
 
 @pytest.fixture(scope="session")
 def door_env() -> DoorEnv:
-    return DoorEnv()
+    return DoorEnv(depth_resolution=None)
 
 
 @pytest.fixture(scope="session")

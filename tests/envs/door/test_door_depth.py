@@ -28,3 +28,12 @@ def test_depth_pixels_match_the_scene_geometry(door_env, door_reset_to):
     assert float(depth[2, 1, 0]) == pytest.approx(floor / C.DEPTH_MAX_M, abs=1e-4)
     up_to_door = (door_face_x - cam[0]) / np.cos(down)  # top centre: the door, not the arm
     assert float(depth[0, 1, 0]) == pytest.approx(up_to_door / C.DEPTH_MAX_M, abs=1e-4)
+
+
+def test_default_env_observes_a_16x16_depth_image_and_none_switches_it_off(door_env):
+    from hrl4in_jax.envs.door import DoorEnv
+
+    spec = DoorEnv(model=door_env.model).observation_spec
+    assert C.DEFAULT_DEPTH_RESOLUTION == 16
+    assert spec["depth"].shape == (16, 16, 1) and spec["state"].shape == (observations.STATE_SIZE,)
+    assert set(door_env.observation_spec) == {"state"}  # depth_resolution=None
