@@ -2,12 +2,15 @@
 
 Each env step is 0.1 s of world time (all physics substeps). Prints one JSON line per
 measurement. Throughput: `jit(vmap(step))` inside a `lax.scan` of `--steps` steps with random
-commands; compile_s is the first call (trace + compile + one run). Stability (`--stability`,
-CPU MuJoCo): drift of the base and end-effector after 4 s of the same commands with 4, 5, 10
-substeps against a 20-substep (0.005 s) reference.
+commands; compile_s is the first call (trace + compile + one run). `--ablations` profiles the
+physics without depth: the same throughput with the model's solver iterations halved, contact
+dimension 1, contacts off, or every constraint off (what each part of the step costs).
+Stability (`--stability`, CPU MuJoCo): drift of the base and end-effector after 4 s of the same
+commands with 4, 5, 10 substeps against a 20-substep (0.005 s) reference.
 
     python benchmarks/door_env.py --batches 1 2 4 --depths 0 16 --steps 20
     python benchmarks/door_env.py --batches 1024 4096 16384 65536 --depths 0 16 32 64
+    python benchmarks/door_env.py --batches 16384 --ablations
     python benchmarks/door_env.py --stability
 """
 
@@ -30,8 +33,39 @@ def _emit(**record) -> None:
     print(json.dumps(record), flush=True)
 
 
-def throughput(batch: int, depth: int, steps: int, repeats: int) -> dict:
-    env = DoorEnv(depth_resolution=depth or None)
+def _load_model() -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_path(str(mjcf.path(C.WORLD_XML)))
+
+
+def _halve_solver(m: mujoco.MjModel) -> None:
+    m.opt.iterations, m.opt.ls_iterations = m.opt.iterations // 2, m.opt.ls_iterations // 2
+
+
+def _condim_1(m: mujoco.MjModel) -> None:
+    m.pair_dim[:] = 1
+
+
+def _disable(flag: int):
+    def apply(m: mujoco.MjModel) -> None:
+        m.opt.disableflags |= flag
+
+    return apply
+
+
+# Name -> an in-place change of the model: the physics profile of `--ablations`.
+ABLATIONS = {
+    "as built": lambda m: None,
+    "solver iterations halved": _halve_solver,
+    "contact pairs condim 1": _condim_1,
+    "contacts off": _disable(mujoco.mjtDisableBit.mjDSBL_CONTACT),
+    "constraints off": _disable(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT),
+}
+
+
+def throughput(
+    batch: int, depth: int, steps: int, repeats: int, model: mujoco.MjModel | None = None
+) -> dict:
+    env = DoorEnv(depth_resolution=depth or None, model=model)
     step = jax.vmap(env.step)
 
     @jax.jit
@@ -75,7 +109,7 @@ def stability(seconds: float = 4.0) -> list[dict]:
     actions = 0.6 * np.sin(0.8 * t + np.arange(7)[None, :])
 
     def run(substeps: int):
-        model = mujoco.MjModel.from_xml_path(str(mjcf.path(C.WORLD_XML)))
+        model = _load_model()
         model.opt.timestep = C.CONTROL_DT_S / substeps
         data = mujoco.MjData(model)
         mujoco.mj_resetDataKeyframe(model, data, ids.home_key)
@@ -117,10 +151,18 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20, help="env steps per timed scan")
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--stability", action="store_true")
+    parser.add_argument("--ablations", action="store_true", help="physics profile, no depth")
     args = parser.parse_args()
     if args.stability:
         for record in stability():
             _emit(**record)
+        return
+    if args.ablations:
+        for name, change in ABLATIONS.items():
+            model = _load_model()
+            change(model)
+            for batch in args.batches:
+                _emit(ablation=name, **throughput(batch, 0, args.steps, args.repeats, model))
         return
     for depth in args.depths:
         for batch in args.batches:
