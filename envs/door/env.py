@@ -12,7 +12,7 @@ from mujoco import mjx
 from hrl4in_jax import mjcf
 from hrl4in_jax.envs.core import Box, Env, State
 from hrl4in_jax.envs.door import constants as C
-from hrl4in_jax.envs.door import grasp, kinematics, observations, rewards
+from hrl4in_jax.envs.door import grasp, kinematics, observations, raycast, rewards
 from hrl4in_jax.envs.door.ids import DoorIds
 
 NUM_ACTIONS = 7  # left wheel, right wheel, 5 arm joints
@@ -75,6 +75,7 @@ class DoorEnv(Env):
         if depth_resolution is not None:
             fovy = float(self.model.cam_fovy[self.ids.camera])
             self._rays = observations.camera_rays(depth_resolution, fovy).astype(np.float32)
+            self._scene = raycast.StaticScene.from_model(self.model)
 
     @property
     def observation_spec(self) -> dict[str, Box]:
@@ -209,7 +210,7 @@ class DoorEnv(Env):
         obs = {"state": observations.state_vector(self.ids, d, collided, grasped)}
         if self.depth_resolution is not None:
             obs["depth"] = observations.depth_image(
-                self.mjx_model, d, self.ids, self._rays, self.depth_resolution
+                self._scene, d, self.ids, self._rays, self.depth_resolution
             )
         return obs
 

@@ -8,7 +8,7 @@ import numpy as np
 from mujoco import mjx
 
 from hrl4in_jax.envs.door import constants as C
-from hrl4in_jax.envs.door import kinematics
+from hrl4in_jax.envs.door import kinematics, raycast
 from hrl4in_jax.envs.door.ids import DoorIds
 
 # Name -> length of each block of the state vector, in order; EE xyz first (the subgoal space).
@@ -90,16 +90,15 @@ def camera_rays(resolution: int, fovy_deg: float) -> np.ndarray:
 
 
 def depth_image(
-    m: mjx.Model, d: mjx.Data, ids: DoorIds, rays_cam: np.ndarray, resolution: int
+    scene: raycast.StaticScene, d: mjx.Data, ids: DoorIds, rays_cam: np.ndarray, resolution: int
 ) -> jax.Array:
     """Ray-cast distances from the base camera to the walls, door and floor; in [0, 1] of 5 m.
 
-    Only geom group `STATIC_GEOM_GROUP` is hit (cost is rays x geoms); no hit reads as 1.
+    Only the static scene's geoms (group `STATIC_GEOM_GROUP`) are hit; no hit reads as 1.
     """
     origin = d.cam_xpos[ids.camera]
     dirs = rays_cam @ d.cam_xmat[ids.camera].T  # [H*W, 3] world frame
-    group = tuple(int(g == C.STATIC_GEOM_GROUP) for g in range(6))
-    dist, _ = jax.vmap(lambda v: mjx.ray(m, d, origin, v, geomgroup=group))(dirs)
+    dist = raycast.ray_distances(scene, d.geom_xpos, d.geom_xmat, origin, dirs)
     dist = jnp.where(dist < 0.0, C.DEPTH_MAX_M, jnp.minimum(dist, C.DEPTH_MAX_M))
     depth = jnp.nan_to_num(dist / C.DEPTH_MAX_M, nan=1.0)
     return depth.reshape(resolution, resolution, 1).astype(jnp.float32)

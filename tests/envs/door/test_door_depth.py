@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hrl4in_jax.envs.door import constants as C
-from hrl4in_jax.envs.door import observations
+from hrl4in_jax.envs.door import observations, raycast
 
 
 def test_depth_pixels_match_the_scene_geometry(door_env, door_reset_to):
@@ -15,9 +15,8 @@ def test_depth_pixels_match_the_scene_geometry(door_env, door_reset_to):
     ids = door_env.ids
     fovy = float(door_env.model.cam_fovy[ids.camera])
     rays = observations.camera_rays(3, fovy).astype(np.float32)
-    depth = jax.jit(lambda m, data: observations.depth_image(m, data, ids, rays, 3))(
-        door_env.mjx_model, d
-    )
+    scene = raycast.StaticScene.from_model(door_env.model)
+    depth = jax.jit(lambda data: observations.depth_image(scene, data, ids, rays, 3))(d)
     assert depth.shape == (3, 3, 1)
     assert np.all((np.asarray(depth) >= 0.0) & (np.asarray(depth) <= 1.0))
     cam = np.asarray(d.cam_xpos[ids.camera])
