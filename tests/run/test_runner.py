@@ -170,3 +170,25 @@ def test_sigterm_stops_after_the_chunk_with_a_checkpoint_and_resumes(tmp_path, c
     assert_trees_equal(
         latest_state(folder, LEARNER, config)[1], uninterrupted(LEARNER, config, 9)[0]
     )
+
+
+def test_a_chunk_out_of_device_memory_is_one_line_naming_the_batch_and_keeps_the_run(tmp_path):
+    config = tiny_config(6, num_seeds=2)
+    folder = RunFolder(tmp_path / "run").create()
+    stop = dataclasses.replace(QUIET, stop_after_updates=3)
+    runner.train(runner.SeedChunks(LEARNER), config, stop, folder, "t")
+    full = runner.SeedChunks(LEARNER)
+    oom = (
+        "RESOURCE_EXHAUSTED: Out of memory while trying to allocate 36.29GiB. [executable_name='x']"
+    )
+
+    def out_of_memory(states):
+        raise jax.errors.JaxRuntimeError(oom)
+
+    full._compiled[3] = out_of_memory  # as the device would answer a chunk too large for it
+    with pytest.raises(ValueError) as error:
+        runner.train(full, config, QUIET, folder, "t", resume=True)
+    message = str(error.value)
+    assert message.startswith("num_envs: one chunk of updates does not fit in device memory")
+    assert "allocate 36.29GiB)" in message and "num_minibatches" in message and "\n" not in message
+    assert Checkpoints(folder.checkpoints_path, keep=3).steps() == [3]

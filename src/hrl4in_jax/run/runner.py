@@ -95,16 +95,31 @@ class SeedChunks:
 
     def run(self, states: Any, num_updates: int) -> tuple[Any, dict[str, np.ndarray], np.ndarray]:
         """`(states, metrics [N, K] on the host, finite [N])` after `num_updates` updates."""
-        if num_updates not in self._compiled:
-            start = time.perf_counter()
-            chunk = lambda s: _chunk(self._learner, s, num_updates)
-            shardings = jax.tree.map(lambda x: x.sharding, states)
-            out = (shardings, self.placement.replicated, self.placement.replicated)
-            compiled = jax.jit(chunk, in_shardings=(shardings,), out_shardings=out)
-            self._compiled[num_updates] = compiled.lower(states).compile()
-            self.compile_s += time.perf_counter() - start
-        states, metrics, finite = self._compiled[num_updates](states)
+        try:
+            if num_updates not in self._compiled:
+                start = time.perf_counter()
+                chunk = lambda s: _chunk(self._learner, s, num_updates)
+                shardings = jax.tree.map(lambda x: x.sharding, states)
+                out = (shardings, self.placement.replicated, self.placement.replicated)
+                compiled = jax.jit(chunk, in_shardings=(shardings,), out_shardings=out)
+                self._compiled[num_updates] = compiled.lower(states).compile()
+                self.compile_s += time.perf_counter() - start
+            states, metrics, finite = self._compiled[num_updates](states)
+        except jax.errors.JaxRuntimeError as e:
+            if "RESOURCE_EXHAUSTED" not in str(e):
+                raise
+            raise ValueError(_out_of_memory_message(e)) from e
         return states, jax.device_get(metrics), np.asarray(finite)
+
+
+def _out_of_memory_message(error: Exception) -> str:
+    """One line for a chunk that does not fit in device memory: what XLA said, and what to lower."""
+    said = next((line for line in str(error).splitlines() if "memory" in line.lower()), "")
+    said = said.split(" [", 1)[0].removeprefix("RESOURCE_EXHAUSTED: ").strip().rstrip(".")
+    return (
+        f"num_envs: one chunk of updates does not fit in device memory ({said}); lower num_envs, "
+        f"num_steps or num_seeds, or raise the num_minibatches of each level"
+    )
 
 
 def _chunk(learner: Learner, states: Any, num_updates: int):
