@@ -71,14 +71,15 @@ def bench_config(algo: str, gru: int, num_envs: int, args) -> TrainConfig:
     size = dict(num_envs=num_envs, num_steps=args.num_steps, num_seeds=args.num_seeds)
     size["total_env_steps"] = num_envs * args.num_steps * 1000
     sgd = dict(update_epochs=args.epochs, num_minibatches=args.minibatches)
+    network = dict(gru_size=gru, gru_unroll=args.gru_unroll)
     if algo == "ppo":
         return TrainConfig(
-            env=EnvConfig(), network=NetworkConfig(gru_size=gru), ppo=PPOConfig(**sgd), **size
+            env=EnvConfig(), network=NetworkConfig(**network), ppo=PPOConfig(**sgd), **size
         )
     base = PRESETS["toy-hrl4in"].config
     return dataclasses.replace(
         base,
-        network=dataclasses.replace(base.network, gru_size=gru),
+        network=dataclasses.replace(base.network, **network),
         ppo=dataclasses.replace(base.ppo, **sgd),
         hrl=dataclasses.replace(base.hrl, hl=dataclasses.replace(base.hrl.hl, **sgd)),
         **size,
@@ -126,6 +127,7 @@ def main() -> None:
     parser.add_argument("--num-seeds", type=int, default=1)
     parser.add_argument("--epochs", type=int, default=4)
     parser.add_argument("--minibatches", type=int, default=8)
+    parser.add_argument("--gru-unroll", type=int, default=1, help="GRU time steps per scan step")
     parser.add_argument("--updates-per-call", type=int, default=2)
     parser.add_argument("--min-seconds", type=float, default=5.0)
     parser.add_argument(
@@ -169,6 +171,7 @@ def record(args, config: TrainConfig, devices: int, result: dict) -> dict:
         "num_envs": config.num_envs,
         "num_steps": args.num_steps,
         "gru": config.network.gru_size,
+        "gru_unroll": config.network.gru_unroll,
         "seeds": args.num_seeds,
         "epochs": args.epochs,
         "minibatches": args.minibatches,

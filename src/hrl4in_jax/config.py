@@ -44,6 +44,8 @@ class NetworkConfig:
     """Gaussian (continuous) action heads: initial std."""
     action_std_min: float = 0.1
     """Gaussian (continuous) action heads: the std floor."""
+    gru_unroll: int = 1
+    """Time steps per iteration of the GRU's sequence scan: a speed knob, the numbers stay."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -159,6 +161,7 @@ class TrainConfig:
             )
         _check_positive_int("network.hidden_size", self.network.hidden_size)
         _check_positive_int("network.gru_size", self.network.gru_size)
+        _check_positive_int("network.gru_unroll", self.network.gru_unroll)
         for name in ("conv_features", "conv_kernels", "conv_strides"):
             for i, c in enumerate(getattr(self.network, name)):
                 _check_positive_int(f"network.{name}[{i}]", c)

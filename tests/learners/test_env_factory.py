@@ -72,6 +72,7 @@ def test_action_head_follows_the_action_spec():
         ("network", "conv_strides", (1, 1, -2), r"network.conv_strides\[2\]: expected a positive"),
         ("network", "action_std_init", 0.0, "network.action_std_init: expected a finite number"),
         ("network", "action_std_min", -0.1, "network.action_std_min: expected a finite number"),
+        ("network", "gru_unroll", 0, "network.gru_unroll: expected a positive integer"),
     ],
 )
 def test_added_config_fields_are_validated(section, field, value, message):

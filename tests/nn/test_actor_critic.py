@@ -119,3 +119,16 @@ def test_observation_ranks_other_than_vector_or_image_are_rejected():
         ["b"],
         ["a"],
     )
+
+
+def test_gru_scan_unrolled_gives_the_same_numbers(net):
+    model, params, _ = net
+    T = 7
+    obs_seq = jax.vmap(lambda k: _obs(k, with_map=True))(jax.random.split(jax.random.PRNGKey(9), T))
+    reset = jax.random.bernoulli(jax.random.PRNGKey(10), 0.3, (T, B))
+    h = jax.random.normal(jax.random.PRNGKey(11), (B, G))
+    run = jax.jit(unroll, static_argnums=0)
+    rolled = run(model, params, h, obs_seq, reset)
+    unrolled = run(model.clone(gru_unroll=3), params, h, obs_seq, reset)  # 3 does not divide 7
+    for a, b in zip(jax.tree.leaves(rolled), jax.tree.leaves(unrolled), strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-6)

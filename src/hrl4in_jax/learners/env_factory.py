@@ -60,11 +60,17 @@ def action_head(spec: ActionSpec, config: NetworkConfig) -> nn.Module:
 
 def make_network(spec: ActionSpec, config: NetworkConfig) -> ActorCritic:
     """The actor-critic of `config` with the head for `spec`."""
+    return actor_critic(action_head(spec, config), config)
+
+
+def actor_critic(head: nn.Module, config: NetworkConfig) -> ActorCritic:
+    """The actor-critic of `config` around any `head` (the flat learner's, an HRL4IN level's)."""
     return ActorCritic(
-        head=action_head(spec, config),
+        head=head,
         hidden_size=config.hidden_size,
         gru_size=config.gru_size,
         conv_features=tuple(config.conv_features),
         conv_kernels=tuple(config.conv_kernels),
         conv_strides=tuple(config.conv_strides),
+        gru_unroll=config.gru_unroll,
     )

@@ -14,10 +14,10 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from hrl4in_jax.config import NetworkConfig, TrainConfig
+from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.envs.core import SubgoalSpace
 from hrl4in_jax.learners.api import Learner, Metrics, env_batched_fields
-from hrl4in_jax.learners.env_factory import make_env, make_network
+from hrl4in_jax.learners.env_factory import actor_critic, make_env, make_network
 from hrl4in_jax.learners.ppo import all_finite, episode_metrics
 from hrl4in_jax.nn.actor_critic import ActorCritic
 from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead, ProductHead
@@ -58,18 +58,7 @@ def make_hl_network(space: SubgoalSpace, config: TrainConfig) -> ActorCritic:
         min_std=tuple(hrl.subgoal_min_std),
     )
     heads = (subgoal, MultiDiscreteHead((space.num_selectors,))) if hrl.use_selector else (subgoal,)
-    return _actor_critic(ProductHead(heads), net)
-
-
-def _actor_critic(head, net: NetworkConfig) -> ActorCritic:
-    return ActorCritic(
-        head=head,
-        hidden_size=net.hidden_size,
-        gru_size=net.gru_size,
-        conv_features=tuple(net.conv_features),
-        conv_kernels=tuple(net.conv_kernels),
-        conv_strides=tuple(net.conv_strides),
-    )
+    return actor_critic(ProductHead(heads), net)
 
 
 def make_setup(config: TrainConfig) -> HRLSetup:

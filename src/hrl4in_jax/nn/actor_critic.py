@@ -31,10 +31,11 @@ class GRU(nn.Module):
     scan, so only `h @ U` is sequential. Where `keep` is false the step's output is computed
     but the carried state stays as it was (the HL, whose state moves only at decisions).
     `__call__(hidden [B, G], x [T, B, D], reset [T, B], keep [T, B] | None)
-    -> (hidden [B, G], outputs [T, B, G])`.
+    -> (hidden [B, G], outputs [T, B, G])`; `unroll` steps run per iteration of the time scan.
     """
 
     features: int
+    unroll: int = 1
 
     @nn.compact
     def __call__(
@@ -58,7 +59,7 @@ class GRU(nn.Module):
             out = (1.0 - z) * n + z * h
             return jnp.where(keep_t[:, None], out, h), out
 
-        return jax.lax.scan(step, hidden, (gx, reset, keep))
+        return jax.lax.scan(step, hidden, (gx, reset, keep), unroll=self.unroll)
 
 
 class SpatialEncoder(nn.Module):
@@ -113,6 +114,7 @@ class ActorCritic(nn.Module):
     conv_features: tuple[int, ...] = (32, 64, 32)
     conv_kernels: tuple[int, ...] = (3, 3, 3)
     conv_strides: tuple[int, ...] = (1, 1, 1)
+    gru_unroll: int = 1
 
     @nn.compact
     def __call__(
@@ -140,7 +142,8 @@ class ActorCritic(nn.Module):
             )
             features.append(_per_entry(encoder, obs[k].astype(jnp.float32)))
         x = jnp.concatenate(features, axis=-1)  # [T, B, F]
-        hidden, out = GRU(self.gru_size, name="gru")(hidden, x, reset, keep)  # out [T, B, G]
+        gru = GRU(self.gru_size, self.gru_unroll, name="gru")
+        hidden, out = gru(hidden, x, reset, keep)  # out [T, B, G]
         if not sequence:
             out = out[0]
         value = _dense(1, "value")(out)[..., 0]
