@@ -87,7 +87,12 @@ def bench_config(algo: str, gru: int, num_envs: int, args) -> TrainConfig:
 
 
 def measure(
-    config: TrainConfig, updates_per_call: int, min_seconds: float, devices: int, layout: str
+    config: TrainConfig,
+    updates_per_call: int,
+    min_seconds: float,
+    devices: int,
+    layout: str,
+    compile_only: bool = False,
 ) -> dict:
     learner = make_learner(config)
     placement = make_placement(devices, layout)
@@ -105,6 +110,15 @@ def measure(
     )
     compiled = chunk.lower(states).compile()
     compile_s = time.perf_counter() - t0
+    memory = compiled.memory_analysis()  # XLA's buffer assignment for this device
+    temp_gib = None if memory is None else round(memory.temp_size_in_bytes / 2**30, 2)
+    if compile_only:
+        return {
+            "env_steps_per_s": None,
+            "compile_s": compile_s,
+            "timed_calls": 0,
+            "temp_gib": temp_gib,
+        }
     states = jax.block_until_ready(compiled(states))  # warm-up call
     calls, t0 = 0, time.perf_counter()
     while True:
@@ -115,7 +129,13 @@ def measure(
         if elapsed >= min_seconds:
             break
     steps = calls * updates_per_call * seeds * config.num_envs * config.num_steps
-    return {"env_steps_per_s": steps / elapsed, "compile_s": compile_s, "timed_calls": calls}
+    rate = steps / elapsed
+    return {
+        "env_steps_per_s": rate,
+        "compile_s": compile_s,
+        "timed_calls": calls,
+        "temp_gib": temp_gib,
+    }
 
 
 def main() -> None:
@@ -139,6 +159,11 @@ def main() -> None:
     parser.add_argument("--devices", type=int, nargs="+", default=[1], help="mesh sizes to run")
     parser.add_argument("--layout", choices=("envs", "seeds"), default="envs")
     parser.add_argument(
+        "--compile-only",
+        action="store_true",
+        help="compile and report XLA's temp memory per call (temp_gib), without timing",
+    )
+    parser.add_argument(
         "--reference",
         action="store_true",
         help="issue 4's CPU reference: 32 envs × 1024 steps, GRU 512, 4 epochs, 32 minibatches",
@@ -152,7 +177,12 @@ def main() -> None:
             for num_envs in args.envs:
                 config = bench_config(args.algo, gru, num_envs, args)
                 result = measure(
-                    config, args.updates_per_call, args.min_seconds, devices, args.layout
+                    config,
+                    args.updates_per_call,
+                    args.min_seconds,
+                    devices,
+                    args.layout,
+                    args.compile_only,
                 )
                 print(json.dumps(record(args, config, devices, result)), flush=True)
 
@@ -160,7 +190,7 @@ def main() -> None:
 def record(args, config: TrainConfig, devices: int, result: dict) -> dict:
     """The JSON line of one measurement."""
     flops = flops_per_env_step(config)
-    achieved = flops * result["env_steps_per_s"]
+    rate = result["env_steps_per_s"]
     line = {
         "device": jax.devices()[0].device_kind,
         "platform": jax.devices()[0].platform,
@@ -176,14 +206,16 @@ def record(args, config: TrainConfig, devices: int, result: dict) -> dict:
         "epochs": args.epochs,
         "minibatches": args.minibatches,
         "updates_per_call": args.updates_per_call,
-        "env_steps_per_s": round(result["env_steps_per_s"], 1),
+        "env_steps_per_s": None if rate is None else round(rate, 1),
         "compile_s": round(result["compile_s"], 2),
         "timed_calls": result["timed_calls"],
+        "temp_gib": result["temp_gib"],
         "flops_per_env_step": round(flops),
-        "achieved_tflops": round(achieved / 1e12, 4),
     }
-    if args.peak_tflops:
-        line["peak_fraction"] = round(achieved / 1e12 / args.peak_tflops, 4)
+    if rate is not None:
+        line["achieved_tflops"] = round(flops * rate / 1e12, 4)
+        if args.peak_tflops:
+            line["peak_fraction"] = round(flops * rate / 1e12 / args.peak_tflops, 4)
     return line
 
 
