@@ -96,12 +96,19 @@ def test_hidden_state_is_reset_before_the_step(net):
     assert not np.allclose(h[1], h0[1])
 
 
+def _sequence(seed: int, T: int = 7):
+    """`(hidden [B, G], obs {k: [T, B, ...]}, reset [T, B])` drawn from seeds seed … seed + 2."""
+    obs_seq = jax.vmap(lambda k: _obs(k, with_map=True))(
+        jax.random.split(jax.random.PRNGKey(seed), T)
+    )
+    reset = jax.random.bernoulli(jax.random.PRNGKey(seed + 1), 0.3, (T, B))
+    return jax.random.normal(jax.random.PRNGKey(seed + 2), (B, G)), obs_seq, reset
+
+
 def test_unroll_equals_stepping_one_step_at_a_time(net):
     model, params, _ = net
-    T = 7
-    obs_seq = jax.vmap(lambda k: _obs(k, with_map=True))(jax.random.split(jax.random.PRNGKey(6), T))
-    reset = jax.random.bernoulli(jax.random.PRNGKey(7), 0.3, (T, B))
-    h = jax.random.normal(jax.random.PRNGKey(8), (B, G))
+    h, obs_seq, reset = _sequence(6)
+    T = reset.shape[0]
     h_end, dist, values = jax.jit(unroll, static_argnums=0)(model, params, h, obs_seq, reset)
     step = jax.jit(model.apply)
     for t in range(T):
@@ -123,10 +130,7 @@ def test_observation_ranks_other_than_vector_or_image_are_rejected():
 
 def test_gru_scan_unrolled_gives_the_same_numbers(net):
     model, params, _ = net
-    T = 7
-    obs_seq = jax.vmap(lambda k: _obs(k, with_map=True))(jax.random.split(jax.random.PRNGKey(9), T))
-    reset = jax.random.bernoulli(jax.random.PRNGKey(10), 0.3, (T, B))
-    h = jax.random.normal(jax.random.PRNGKey(11), (B, G))
+    h, obs_seq, reset = _sequence(9)  # 7 steps
     run = jax.jit(unroll, static_argnums=0)
     rolled = run(model, params, h, obs_seq, reset)
     unrolled = run(model.clone(gru_unroll=3), params, h, obs_seq, reset)  # 3 does not divide 7
