@@ -112,24 +112,18 @@ def measure(
     compile_s = time.perf_counter() - t0
     memory = compiled.memory_analysis()  # XLA's buffer assignment for this device
     temp_gib = None if memory is None else round(memory.temp_size_in_bytes / 2**30, 2)
-    if compile_only:
-        return {
-            "env_steps_per_s": None,
-            "compile_s": compile_s,
-            "timed_calls": 0,
-            "temp_gib": temp_gib,
-        }
-    states = jax.block_until_ready(compiled(states))  # warm-up call
-    calls, t0 = 0, time.perf_counter()
-    while True:
-        states = compiled(states)
-        calls += 1
-        jax.block_until_ready(states)
-        elapsed = time.perf_counter() - t0
-        if elapsed >= min_seconds:
-            break
-    steps = calls * updates_per_call * seeds * config.num_envs * config.num_steps
-    rate = steps / elapsed
+    rate, calls = None, 0
+    if not compile_only:
+        states = jax.block_until_ready(compiled(states))  # warm-up call
+        t0 = time.perf_counter()
+        while True:
+            states = compiled(states)
+            calls += 1
+            jax.block_until_ready(states)
+            elapsed = time.perf_counter() - t0
+            if elapsed >= min_seconds:
+                break
+        rate = calls * updates_per_call * seeds * config.num_envs * config.num_steps / elapsed
     return {
         "env_steps_per_s": rate,
         "compile_s": compile_s,
@@ -213,9 +207,10 @@ def record(args, config: TrainConfig, devices: int, result: dict) -> dict:
         "flops_per_env_step": round(flops),
     }
     if rate is not None:
-        line["achieved_tflops"] = round(flops * rate / 1e12, 4)
+        achieved = flops * rate / 1e12
+        line["achieved_tflops"] = round(achieved, 4)
         if args.peak_tflops:
-            line["peak_fraction"] = round(flops * rate / 1e12 / args.peak_tflops, 4)
+            line["peak_fraction"] = round(achieved / args.peak_tflops, 4)
     return line
 
 

@@ -210,11 +210,12 @@ def train(
                         break
                     states, done, chunk_index = new_states, done + k, chunk_index + 1
                     run_s += chunk_s
+                    wall_s = time.perf_counter() - start
                     last = {
                         "update": done,
                         "env_steps": done * spu,
-                        "wall_s": round(time.perf_counter() - start, 3),
-                        "run_wall_s": round(earlier_s + time.perf_counter() - start, 3),
+                        "wall_s": round(wall_s, 3),
+                        "run_wall_s": round(earlier_s + wall_s, 3),
                         "chunk_s": round(chunk_s, 4),
                         "steps_per_s": round(k * spu * n / chunk_s, 1),
                     }
@@ -240,6 +241,7 @@ def train(
         status = "stopped"
         message = f"stopped after update {done} of {config.num_updates}; --resume to continue"
     last, trained = last or {}, done - (resumed_at or 0)
+    wall_s = time.perf_counter() - start
     summary = {
         "status": status,
         "message": message,
@@ -249,8 +251,8 @@ def train(
         "num_updates": config.num_updates,
         "env_steps_per_seed": done * spu,
         "num_seeds": n,
-        "wall_s": round(time.perf_counter() - start, 3),
-        "run_wall_s": round(earlier_s + time.perf_counter() - start, 3),
+        "wall_s": round(wall_s, 3),
+        "run_wall_s": round(earlier_s + wall_s, 3),
         "compile_s": round(chunks.compile_s, 3),
         "steps_per_s": round(trained * spu * n / run_s, 1) if run_s > 0 else None,
         "success": last.get("success"),
