@@ -23,16 +23,15 @@ bench() { capped "$1" python "${@:2}" 2>>"$OUT/err.log" | tee -a "$J"; }
 # What RESULTS.md still lacks after session 6 comes first: the door physics profile (each part
 # of the step switched off in turn) and depth with the fused ray caster at equal batches, then
 # HRL4IN at 32768 envs in 8 minibatches (16.9 GiB of temp buffers, where 4 needed 32.5) and
-# with the GRU scan unrolled.
-bench 120 benchmarks/door_env.py --batches 16384 --ablations --steps 20
-bench 120 benchmarks/door_env.py --batches 4096 16384 --depths 0 16 32 64 --steps 20
-bench 60 benchmarks/depth_raycast.py --resolutions 16 64 --batch 16384
+# with the GRU scan unrolled, each next to session 6's best HRL4IN point rerun in the same call.
+bench 150 benchmarks/door_env.py --batches 16384 --ablations --steps 20
+bench 110 benchmarks/door_env.py --batches 16384 --depths 0 16 32 64 --steps 20
+bench 45 benchmarks/depth_raycast.py --resolutions 16 64 --batch 16384
 bench 60 $T --algo hrl4in --envs 32768 --gru 512 --minibatches 8 "${SGD[@]}" --min-seconds 3
 bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 4 --gru-unroll 4 "${SGD[@]}" --min-seconds 3
-# Session 6's points, for a rerun on the same card: flat PPO GRU 512 over envs and seeds, HRL4IN
-# at 16384 envs, the door without depth at 65536.
-bench 60 $T --algo ppo --envs 1024 16384 --gru 512 --minibatches 8 "${SGD[@]}" --min-seconds 1
-bench 45 $T --algo ppo --envs 1024 --gru 512 --num-seeds 4 --minibatches 8 "${SGD[@]}" --min-seconds 2
-bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 4 "${SGD[@]}" --min-seconds 2
+bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 4 "${SGD[@]}" --min-seconds 3
+bench 60 $T --algo hrl4in --envs 32768 --gru 512 --minibatches 8 --gru-unroll 4 "${SGD[@]}" --min-seconds 3
+# The door at the largest batch, with and without 64x64 depth; flat PPO GRU 512 rerun on this card.
 bench 60 benchmarks/door_env.py --batches 65536 --depths 0 64 --steps 20
+bench 60 $T --algo ppo --envs 1024 16384 --gru 512 --minibatches 8 "${SGD[@]}" --min-seconds 1
 echo "== done at $SECONDS s" >&2
