@@ -94,6 +94,8 @@ class HRLConfig:
     """False: the ablation without embodiment selector (always base+arm)."""
     subgoal_init_std: tuple[float, ...] = (0.1, 0.1, 0.25, 0.25)
     subgoal_min_std: tuple[float, ...] = (0.1, 0.1, 0.25, 0.25)
+    subgoal_std_final: float = 1.0
+    """HL subgoal std multiplier at the last update, linear from 1 (1: the authors' constant)."""
 
     def validate(self, num_envs: int) -> None:
         validate_ppo("hrl.hl", self.hl, num_envs)
@@ -109,6 +111,13 @@ class HRLConfig:
         for name in ("subgoal_init_std", "subgoal_min_std"):
             for i, v in enumerate(getattr(self, name)):
                 _check_positive_float(f"hrl.{name}[{i}]", v)
+        if not (
+            isinstance(self.subgoal_std_final, (int, float)) and 0 < self.subgoal_std_final <= 1
+        ):
+            raise ValueError(
+                "hrl.subgoal_std_final: expected a number in (0, 1], "
+                f"got {self.subgoal_std_final!r}"
+            )
         if len(self.subgoal_init_std) != len(self.subgoal_min_std):
             raise ValueError(
                 f"hrl.subgoal_min_std: expected {len(self.subgoal_init_std)} values like "

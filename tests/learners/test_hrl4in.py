@@ -11,6 +11,7 @@ from hrl4in_jax.config import EnvConfig, HRLConfig, NetworkConfig, PPOConfig, Tr
 from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.api import run_updates
 from hrl4in_jax.nn.actor_critic import unroll
+from hrl4in_jax.nn.heads import SCHEDULE
 from hrl4in_jax.rl.hrl_rollout import collect_hrl, ll_observation
 
 SMALL = TrainConfig(
@@ -119,6 +120,43 @@ def test_chunked_updates_equal_one_scan():
     np.testing.assert_array_equal(
         m_whole["loss/total"], np.concatenate([m1["loss/total"], m2["loss/total"]])
     )
+
+
+def test_subgoal_std_schedule_reaches_its_final_scale_and_gets_no_gradient():
+    hrl = dataclasses.replace(SMALL.hrl, hl_freeze_updates=0, subgoal_std_final=0.25)
+    config = dataclasses.replace(SMALL, hrl=hrl)
+    learner = hrl4in.make_train(config)
+    ts = jax.jit(learner.init)(jax.random.PRNGKey(3))
+    setup = hrl4in.make_setup(config)
+    floor = np.asarray(hrl.subgoal_min_std)
+    step = jax.jit(learner.update)
+    scales = []
+    for _ in range(3):  # 3 updates: scale 1, 0.625, 0.25 (linear over update 0 … num_updates − 1)
+        ts, m = step(ts)
+        scales.append(float(m["hl/subgoal_std_scale"]))
+        (scale,) = jax.tree.leaves(ts.hl_params[SCHEDULE])
+        assert float(scale) == scales[-1]  # what the update set survives its own Adam step
+    np.testing.assert_allclose(scales, [1.0, 0.625, 0.25])
+    _, dist, _ = setup.hl_model.apply(
+        ts.hl_params, ts.carry.hl_hidden, ts.carry.env_state.obs, ts.carry.episode_start
+    )
+    (b,) = [
+        x for p, x in jax.tree_util.tree_leaves_with_path(ts.hl_params) if "std_param" in str(p)
+    ]
+    unscaled = np.maximum(jax.nn.softplus(np.asarray(b)), floor)
+    subgoal_std = np.asarray(dist.parts[0].std)  # [N, 4]
+    np.testing.assert_allclose(subgoal_std, np.broadcast_to(unscaled * 0.25, subgoal_std.shape))
+    default = jax.eval_shape(hrl4in.make_train(SMALL).init, jax.random.PRNGKey(0))
+    assert SCHEDULE not in default.hl_params  # the authors' constant std: no extra state
+
+
+def test_bad_subgoal_std_final_is_a_clear_error():
+    for bad in (0.0, 1.5):
+        hrl = dataclasses.replace(SMALL.hrl, subgoal_std_final=bad)
+        with pytest.raises(
+            ValueError, match=r"hrl.subgoal_std_final: expected a number in \(0, 1\]"
+        ):
+            dataclasses.replace(SMALL, hrl=hrl).validate()
 
 
 def test_bad_subgoal_std_length_is_a_clear_error():

@@ -20,7 +20,7 @@ from hrl4in_jax.learners.api import Learner, Metrics, env_batched_fields
 from hrl4in_jax.learners.env_factory import actor_critic, make_env, make_network
 from hrl4in_jax.learners.ppo import all_finite, episode_metrics
 from hrl4in_jax.nn.actor_critic import ActorCritic
-from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead, ProductHead
+from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead, ProductHead, with_std_scale
 from hrl4in_jax.rl import options as opts
 from hrl4in_jax.rl.gae import gae
 from hrl4in_jax.rl.hrl_rollout import (
@@ -56,6 +56,7 @@ def make_hl_network(space: SubgoalSpace, config: TrainConfig) -> ActorCritic:
         half_range=space.half_range,
         init_std=tuple(hrl.subgoal_init_std),
         min_std=tuple(hrl.subgoal_min_std),
+        scheduled=hrl.subgoal_std_final != 1.0,
     )
     heads = (subgoal, MultiDiscreteHead((space.num_selectors,))) if hrl.use_selector else (subgoal,)
     return actor_critic(ProductHead(heads), net)
@@ -114,7 +115,14 @@ def make_train(config: TrainConfig) -> Learner:
             update=jnp.int32(0),
         )
 
+    def subgoal_std_scale(update: jax.Array) -> jax.Array:
+        """1 at the first update, `hrl.subgoal_std_final` at the last, linear in between."""
+        progress = jnp.minimum(update.astype(jnp.float32) / max(num_updates - 1, 1), 1.0)
+        return 1.0 + (hrl.subgoal_std_final - 1.0) * progress
+
     def update(ts: HRLTrainState) -> tuple[HRLTrainState, Metrics]:
+        if hrl.subgoal_std_final != 1.0:
+            ts = ts.replace(hl_params=with_std_scale(ts.hl_params, subgoal_std_scale(ts.update)))
         key, hl_sgd_key, ll_sgd_key = jax.random.split(ts.carry.key, 3)
         start = ts.carry.replace(key=key)
         carry, traj = collect_hrl(setup, ts.hl_params, ts.ll_params, start, num_steps)
@@ -132,6 +140,7 @@ def make_train(config: TrainConfig) -> Learner:
         )
         metrics = _metrics(space, new_ts, traj, ll_sgd, hl_sgd, num_envs * num_steps)
         metrics["hl_frozen"] = frozen.astype(jnp.int32)
+        metrics["hl/subgoal_std_scale"] = subgoal_std_scale(ts.update)
         return new_ts, metrics
 
     def _update_ll(ts, start, carry, traj, key):
