@@ -64,3 +64,9 @@ def test_toy_hrl4in_gpu_is_the_quick_learner_with_more_envs_and_updates():
         chunk_updates=1,
     )
     assert same(gpu) == same(quick)
+
+
+def test_toy_hrl4in_decay_is_toy_hrl4in_gpu_with_a_subgoal_std_decay():
+    gpu, decay = PRESETS["toy-hrl4in-gpu"].config, PRESETS["toy-hrl4in-decay"].config
+    assert (gpu.hrl.subgoal_std_final, decay.hrl.subgoal_std_final) == (1.0, 0.25)
+    assert dataclasses.replace(decay, hrl=gpu.hrl) == gpu

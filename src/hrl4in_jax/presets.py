@@ -46,6 +46,15 @@ _HRL4IN_QUICK = TrainConfig(
 )
 """The learner of the CLI default (toy-hrl4in-quick, commented there), shared by toy-hrl4in-gpu."""
 
+_HRL4IN_GPU = _with_batch(
+    _HRL4IN_QUICK,
+    num_envs=64,
+    num_minibatches=8,
+    total_env_steps=16_384_000,  # 2000 updates
+    chunk_updates=50,
+)
+"""toy-hrl4in-gpu (commented there), the base of toy-hrl4in-decay."""
+
 
 PRESETS: dict[str, Preset] = {
     "toy-quick": Preset(
@@ -171,12 +180,22 @@ PRESETS: dict[str, Preset] = {
     # with 1–6 % subgoal success.
     "toy-hrl4in-gpu": Preset(
         "HRL4IN on the toy env, small GRU, shaped reward, 64 envs × 128; the 7-seed GPU run",
-        _with_batch(
-            _HRL4IN_QUICK,
-            num_envs=64,
-            num_minibatches=8,
-            total_env_steps=16_384_000,  # 2000 updates
-            chunk_updates=50,
+        _HRL4IN_GPU,
+    ),
+    # toy-hrl4in-gpu with the HL subgoal std decayed linearly to 0.25× the authors' floor by the
+    # last update. The sampled episodes' extra length over greedy is the subgoal noise: at the
+    # floor (0.1 = half a cell) a subgoal rounds to a wrong cell or heading ~1/3 of the time.
+    # toy-hrl4in-gpu's 7 H100 seeds at update 1650 reach 1.21–1.54× the optimum sampling, and
+    # 1.05–1.13× when evaluated with the std scaled by 0.25. Trained with the decay (CPU, seeds
+    # 0/1, 16.4M steps each, all 5184 starts): success 1.000/1.000 at 1.08×/1.10× sampling
+    # (constant std, same seeds: 1.23×/1.20×), 1.07×/1.09× greedy (1.06×/1.03×), and a more
+    # hierarchical HL: 75/50 % base-only, 50/35 % energy saved, 69/51 % of subgoals reached
+    # (constant: 14/24 %, 9/14 %, 7/9 %). At toy-hrl4in-quick's 4.1M steps the decay comes too
+    # early (seed 1 never solved), so only the long preset has it.
+    "toy-hrl4in-decay": Preset(
+        "toy-hrl4in-gpu, the HL subgoal std decayed to 0.25× by the end (shorter sampled paths)",
+        dataclasses.replace(
+            _HRL4IN_GPU, hrl=dataclasses.replace(_HRL4IN_GPU.hrl, subgoal_std_final=0.25)
         ),
     ),
 }
