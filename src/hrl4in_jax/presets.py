@@ -186,12 +186,12 @@ PRESETS: dict[str, Preset] = {
     # last update. The sampled episodes' extra length over greedy is the subgoal noise: at the
     # floor (0.1 = half a cell) a subgoal rounds to a wrong cell or heading ~1/3 of the time.
     # toy-hrl4in-gpu's 7 H100 seeds at update 1650 reach 1.21–1.54× the optimum sampling, and
-    # 1.05–1.13× when evaluated with the std scaled by 0.25. Trained with the decay (CPU, seeds
-    # 0/1, 16.4M steps each, all 5184 starts): success 1.000/1.000 at 1.08×/1.10× sampling
-    # (constant std, same seeds: 1.23×/1.20×), 1.07×/1.09× greedy (1.06×/1.03×), and a more
-    # hierarchical HL: 75/50 % base-only, 50/35 % energy saved, 69/51 % of subgoals reached
-    # (constant: 14/24 %, 9/14 %, 7/9 %). At toy-hrl4in-quick's 4.1M steps the decay comes too
-    # early (seed 1 never solved), so only the long preset has it.
+    # 1.05–1.13× when evaluated with the std scaled by 0.25. Trained with the decay (CPU, 4 seeds:
+    # --seed 0 and 1, 2 runs each, 16.4M steps each, all 5184 starts): success 1.000 everywhere at
+    # 1.08/1.10/1.04/1.08× sampling (constant std, same seeds: 1.23/1.20/1.23/1.65×),
+    # 1.07/1.09/1.02/1.07× greedy (1.06/1.03/1.06/1.13×), and 46–69 % of subgoals reached
+    # (constant: 5–42 %). At toy-hrl4in-quick's 4.1M steps the decay comes too early (of 2
+    # seeds, one never solved), so only the long preset has it.
     "toy-hrl4in-decay": Preset(
         "toy-hrl4in-gpu, the HL subgoal std decayed to 0.25× by the end (shorter sampled paths)",
         dataclasses.replace(
