@@ -97,6 +97,11 @@ class HRLConfig:
     subgoal_std_final: float = 1.0
     """HL subgoal std multiplier at the last update, linear from 1 (1: the authors' constant)."""
 
+    @property
+    def subgoal_std_scheduled(self) -> bool:
+        """Whether the HL subgoal std follows a schedule (and the HL carries its scale)."""
+        return self.subgoal_std_final != 1.0
+
     def validate(self, num_envs: int) -> None:
         validate_ppo("hrl.hl", self.hl, num_envs)
         _check_positive_int("hrl.option_len", self.option_len)

@@ -56,7 +56,7 @@ def make_hl_network(space: SubgoalSpace, config: TrainConfig) -> ActorCritic:
         half_range=space.half_range,
         init_std=tuple(hrl.subgoal_init_std),
         min_std=tuple(hrl.subgoal_min_std),
-        scheduled=hrl.subgoal_std_final != 1.0,
+        scheduled=hrl.subgoal_std_scheduled,
     )
     heads = (subgoal, MultiDiscreteHead((space.num_selectors,))) if hrl.use_selector else (subgoal,)
     return actor_critic(ProductHead(heads), net)
@@ -121,8 +121,9 @@ def make_train(config: TrainConfig) -> Learner:
         return 1.0 + (hrl.subgoal_std_final - 1.0) * progress
 
     def update(ts: HRLTrainState) -> tuple[HRLTrainState, Metrics]:
-        if hrl.subgoal_std_final != 1.0:
-            ts = ts.replace(hl_params=with_std_scale(ts.hl_params, subgoal_std_scale(ts.update)))
+        std_scale = subgoal_std_scale(ts.update)
+        if hrl.subgoal_std_scheduled:
+            ts = ts.replace(hl_params=with_std_scale(ts.hl_params, std_scale))
         key, hl_sgd_key, ll_sgd_key = jax.random.split(ts.carry.key, 3)
         start = ts.carry.replace(key=key)
         carry, traj = collect_hrl(setup, ts.hl_params, ts.ll_params, start, num_steps)
@@ -140,7 +141,7 @@ def make_train(config: TrainConfig) -> Learner:
         )
         metrics = _metrics(space, new_ts, traj, ll_sgd, hl_sgd, num_envs * num_steps)
         metrics["hl_frozen"] = frozen.astype(jnp.int32)
-        metrics["hl/subgoal_std_scale"] = subgoal_std_scale(ts.update)
+        metrics["hl/subgoal_std_scale"] = std_scale
         return new_ts, metrics
 
     def _update_ll(ts, start, carry, traj, key):
