@@ -22,12 +22,14 @@ bench() { capped "$1" python "${@:2}" 2>>"$OUT/err.log" | tee -a "$J"; }
 
 # What RESULTS.md still lacks after session 6 comes first: the door physics profile (each part
 # of the step switched off in turn) and depth with the fused ray caster at equal batches, then
-# HRL4IN at 32768 envs in 8 minibatches (16.9 GiB of temp buffers, where 4 needed 32.5) and
-# with the GRU scan unrolled, each next to session 6's best HRL4IN point rerun in the same call.
+# HRL4IN at 32768 envs in 8 minibatches (16.9 GiB of temp buffers, where 4 needed 32.5), 16384
+# in 2 (8192-row GRU matmuls, 31.9 GiB) and with the GRU scan unrolled, each next to session 6's
+# best HRL4IN point rerun in the same call.
 bench 150 benchmarks/door_env.py --batches 16384 --ablations --steps 20
 bench 110 benchmarks/door_env.py --batches 16384 --depths 0 16 32 64 --steps 20
 bench 45 benchmarks/depth_raycast.py --resolutions 16 64 --batch 16384
 bench 60 $T --algo hrl4in --envs 32768 --gru 512 --minibatches 8 "${SGD[@]}" --min-seconds 3
+bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 2 "${SGD[@]}" --min-seconds 3
 bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 4 --gru-unroll 4 "${SGD[@]}" --min-seconds 3
 bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 4 "${SGD[@]}" --min-seconds 3
 bench 60 $T --algo hrl4in --envs 32768 --gru 512 --minibatches 8 --gru-unroll 4 "${SGD[@]}" --min-seconds 3
