@@ -15,6 +15,8 @@ import flax.linen as nn
 import jax
 import jax.numpy as jnp
 
+from hrl4in_jax.nn.gru_scan import gru_scan
+
 _orthogonal = nn.initializers.orthogonal
 _zeros = nn.initializers.zeros
 
@@ -28,8 +30,9 @@ class GRU(nn.Module):
 
     Same equations as `torch.nn.GRU`: r, z gates, n = tanh(W_n x + r ⊙ (U_n h + b_n)),
     h' = (1 − z) ⊙ n + z ⊙ h. The input projection of all steps is one matmul outside the time
-    scan, so only `h @ U` is sequential. Where `keep` is false the step's output is computed
-    but the carried state stays as it was (the HL, whose state moves only at decisions).
+    scan, so only `h @ U` is sequential (and its backward pass is hand-written, see `gru_scan`).
+    Where `keep` is false the step's output is computed but the carried state stays as it was
+    (the HL, whose state moves only at decisions).
     `__call__(hidden [B, G], x [T, B, D], reset [T, B], keep [T, B] | None)
     -> (hidden [B, G], outputs [T, B, G])`; `unroll` steps run per iteration of the time scan.
     """
@@ -46,20 +49,7 @@ class GRU(nn.Module):
         gx = _dense(3 * g, "input")(x)  # [T, B, 3G]
         kernel = self.param("hidden_kernel", _orthogonal(1.0), (g, 3 * g))
         bias = self.param("hidden_bias", _zeros, (3 * g,))
-
-        def step(h, inputs):
-            gx_t, reset_t, keep_t = inputs
-            h = jnp.where(reset_t[:, None], jnp.zeros_like(h), h)
-            gh = h @ kernel + bias  # [B, 3G]
-            xr, xz, xn = jnp.split(gx_t, 3, axis=-1)
-            hr, hz, hn = jnp.split(gh, 3, axis=-1)
-            r = jax.nn.sigmoid(xr + hr)
-            z = jax.nn.sigmoid(xz + hz)
-            n = jnp.tanh(xn + r * hn)
-            out = (1.0 - z) * n + z * h
-            return jnp.where(keep_t[:, None], out, h), out
-
-        return jax.lax.scan(step, hidden, (gx, reset, keep), unroll=self.unroll)
+        return gru_scan(hidden, gx, reset, keep, kernel, bias, self.unroll)
 
 
 class SpatialEncoder(nn.Module):
