@@ -65,12 +65,13 @@ def _backward(unroll, residuals, cotangents):
         d_r = d_n * hn * r * (1.0 - r)
         d_z = d_out * (hp - n) * z * (1.0 - z)
         d_gh = jnp.concatenate([d_r, d_z, d_n * r], axis=-1)  # [B, 3G]
-        d_gx = jnp.concatenate([d_r, d_z, d_n], axis=-1)  # [B, 3G]
         d_hp = jnp.where(keep_t, 0.0, dh) + d_out * z + d_gh @ kernel.T
-        return jnp.where(reset_t[:, None], 0.0, d_hp), (d_gx, d_gh)
+        return jnp.where(reset_t[:, None], 0.0, d_hp), (d_gh, d_n)
 
     inputs = (hp, r, z, n, hn, ct_out, reset, keep)
-    d_hidden, (d_gx, d_gh) = jax.lax.scan(step, ct_last, inputs, reverse=True, unroll=unroll)
+    d_hidden, (d_gh, d_n) = jax.lax.scan(step, ct_last, inputs, reverse=True, unroll=unroll)
+    g = d_n.shape[-1]
+    d_gx = jnp.concatenate([d_gh[..., : 2 * g], d_n], axis=-1)  # r, z blocks shared; [T, B, 3G]
     d_kernel = jnp.einsum("tbg,tbk->gk", hp, d_gh)
     d_bias = d_gh.sum(axis=(0, 1))
     return d_hidden, d_gx, None, None, d_kernel, d_bias
