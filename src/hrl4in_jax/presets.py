@@ -190,8 +190,10 @@ PRESETS: dict[str, Preset] = {
     # --seed 0 and 1, 2 runs each, 16.4M steps each, all 5184 starts): success 1.000 everywhere at
     # 1.08/1.10/1.04/1.08× sampling (constant std, same seeds: 1.23/1.20/1.23/1.65×),
     # 1.07/1.09/1.02/1.07× greedy (1.06/1.03/1.06/1.13×), and 46–69 % of subgoals reached
-    # (constant: 5–42 %). At toy-hrl4in-quick's 4.1M steps the decay comes too early (of 2
-    # seeds, one never solved), so only the long preset has it.
+    # (constant: 5–42 %). Re-run after the GRU backward change (session 8, same seeds): 1.09/1.02×
+    # and 1.03× for three, while seed 1.0 never selects base+arm (0.967 success, 1.58×) — the
+    # decay does not rule out a poor local optimum (README). At toy-hrl4in-quick's 4.1M steps
+    # the decay comes too early (of 2 seeds, one never solved), so only the long preset has it.
     "toy-hrl4in-decay": Preset(
         "toy-hrl4in-gpu, the HL subgoal std decayed to 0.25× by the end (shorter sampled paths)",
         dataclasses.replace(
