@@ -23,7 +23,7 @@ bench() { capped "$1" python "${@:2}" 2>>"$OUT/err.log" | tee -a "$J"; }
 # What RESULTS.md still lacks after session 6 comes first: the door physics profile (each part
 # of the step switched off in turn) and depth with the fused ray caster at equal batches, then
 # HRL4IN at 32768 envs in 8 minibatches (16.9 GiB of temp buffers, where 4 needed 32.5), 16384
-# in 2 (8192-row GRU matmuls, 31.9 GiB) and with the GRU scan unrolled, each next to session 6's
+# in 2 (8192-row GRU matmuls, 28.9 GiB) and with the GRU scan unrolled, each next to session 6's
 # best HRL4IN point rerun in the same call.
 bench 150 benchmarks/door_env.py --batches 16384 --ablations --steps 20
 bench 110 benchmarks/door_env.py --batches 16384 --depths 0 16 32 64 --steps 20
