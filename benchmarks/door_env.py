@@ -4,7 +4,8 @@ Each env step is 0.1 s of world time (all physics substeps). Prints one JSON lin
 measurement. Throughput: `jit(vmap(step))` inside a `lax.scan` of `--steps` steps with random
 commands; compile_s is the first call (trace + compile + one run). `--ablations` profiles the
 physics without depth: the same throughput with the model's solver iterations halved, contact
-dimension 1, contacts off, or every constraint off (what each part of the step costs).
+dimension 1, the arm's 8 capsule contact pairs removed, contacts off, or every constraint off
+(what each part of the step costs).
 Stability (`--stability`, CPU MuJoCo): drift of the base and end-effector after 4 s of the same
 commands with 4, 5, 10 substeps against a 20-substep (0.005 s) reference.
 
@@ -37,6 +38,26 @@ def _load_model() -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_path(str(mjcf.path(C.WORLD_XML)))
 
 
+def _without_arm_pairs() -> mujoco.MjModel:
+    """The model with only the base's contact pairs (sphere-box): the capsule pairs' cost."""
+    spec = mujoco.MjSpec.from_file(str(mjcf.path(C.WORLD_XML)))
+    for pair in list(spec.pairs):
+        if pair.geomname1 in ("forearm", "wrist"):
+            spec.delete(pair)
+    return spec.compile()
+
+
+def _changed(change):
+    """A model factory: the as-built model with `change` applied in place."""
+
+    def make() -> mujoco.MjModel:
+        m = _load_model()
+        change(m)
+        return m
+
+    return make
+
+
 def _halve_solver(m: mujoco.MjModel) -> None:
     m.opt.iterations, m.opt.ls_iterations = m.opt.iterations // 2, m.opt.ls_iterations // 2
 
@@ -52,13 +73,14 @@ def _disable(flag: int):
     return apply
 
 
-# Name -> an in-place change of the model: the physics profile of `--ablations`.
+# Name -> a model factory: the physics profile of `--ablations`.
 ABLATIONS = {
-    "as built": lambda m: None,
-    "solver iterations halved": _halve_solver,
-    "contact pairs condim 1": _condim_1,
-    "contacts off": _disable(mujoco.mjtDisableBit.mjDSBL_CONTACT),
-    "constraints off": _disable(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT),
+    "as built": _load_model,
+    "solver iterations halved": _changed(_halve_solver),
+    "contact pairs condim 1": _changed(_condim_1),
+    "arm contact pairs removed": _without_arm_pairs,
+    "contacts off": _changed(_disable(mujoco.mjtDisableBit.mjDSBL_CONTACT)),
+    "constraints off": _changed(_disable(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)),
 }
 
 
@@ -158,9 +180,8 @@ def main() -> None:
             _emit(**record)
         return
     if args.ablations:
-        for name, change in ABLATIONS.items():
-            model = _load_model()
-            change(model)
+        for name, make_model in ABLATIONS.items():
+            model = make_model()
             for batch in args.batches:
                 _emit(ablation=name, **throughput(batch, 0, args.steps, args.repeats, model))
         return

@@ -11,9 +11,12 @@ BENCH = runpy.run_path(str(Path(__file__).resolve().parents[1] / "benchmarks/doo
 
 
 def changed(name: str) -> mujoco.MjModel:
-    model = BENCH["_load_model"]()
-    BENCH["ABLATIONS"][name](model)
-    return model
+    return BENCH["ABLATIONS"][name]()
+
+
+def pair_geoms(model: mujoco.MjModel) -> set[tuple[str, str]]:
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(model.ngeom)]
+    return {(names[a], names[b]) for a, b in zip(model.pair_geom1, model.pair_geom2, strict=True)}
 
 
 def test_each_ablation_changes_what_it_names():
@@ -27,3 +30,12 @@ def test_each_ablation_changes_what_it_names():
     assert changed("contacts off").opt.disableflags & contact
     assert changed("constraints off").opt.disableflags & constraint
     assert not built.opt.disableflags & (contact | constraint)
+
+
+def test_removing_the_arm_pairs_keeps_exactly_the_base_pairs():
+    built, base_only = (
+        pair_geoms(changed("as built")),
+        pair_geoms(changed("arm contact pairs removed")),
+    )
+    assert base_only == {p for p in built if not {"forearm", "wrist"} & set(p)}
+    assert len(base_only) == 7 and all("base_collision" in p for p in base_only)
