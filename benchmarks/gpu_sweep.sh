@@ -25,8 +25,9 @@ bench() { capped "$1" python "${@:2}" 2>>"$OUT/err.log" | tee -a "$J"; }
 # (HRL4IN at session 6's best point with the hand-written GRU backward pass, the door with the
 # fused ray caster at 64x64, HRL4IN at 32768 envs in 8 minibatches: 16.9 GiB of temp buffers
 # where 4 needed 32.5); 2 = the door physics profile (each part of the step switched off in
-# turn); 3 = the rest (depth 16/32, the caster alone, HRL4IN in 2 minibatches: 8192-row GRU
-# matmuls, 28.9 GiB; the GRU scan unrolled; the door at 65536; flat PPO rerun on this card).
+# turn); 3 = the rest (HRL4IN with 1 epoch, to split rollout from SGD; depth 16/32 and the
+# caster alone; HRL4IN in 2 minibatches: 8192-row GRU matmuls, 28.9 GiB; the GRU scan unrolled;
+# the door at 65536; flat PPO rerun on this card).
 PARTS=${PARTS:-1 2 3}
 for part in $PARTS; do
   case $part in
@@ -39,6 +40,9 @@ for part in $PARTS; do
     bench 180 benchmarks/door_env.py --batches 16384 --ablations --steps 20
     ;;
   3)
+    # 1 epoch instead of 4: time per update = rollout + epochs x SGD, so the two points split it.
+    bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 4 "${SGD[@]}" --epochs 1 \
+      --min-seconds 3
     bench 60 benchmarks/door_env.py --batches 16384 --depths 16 32 --steps 20
     bench 45 benchmarks/depth_raycast.py --resolutions 16 64 --batch 16384
     bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 2 "${SGD[@]}" --min-seconds 3
