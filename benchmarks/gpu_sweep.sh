@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The GPU measurements of RESULTS.md in one time-boxed call on the device machine:
-#   DEADLINE=480 [PARTS="1 2 3"] bash benchmarks/gpu_sweep.sh   (carry .wheels; results in $OUT)
+#   DEADLINE=480 [PARTS="1 2 3 4"] bash benchmarks/gpu_sweep.sh   (carry .wheels; results in $OUT)
 # Each benchmark is capped by what is left of DEADLINE seconds, most-wanted first, so a short
 # lease still returns the headline figures; JSON lines go to $OUT/bench.jsonl.
 set -u
@@ -20,31 +20,31 @@ capped() {  # capped SECONDS CMD...: runs CMD for at most SECONDS, or what DEADL
 }
 bench() { capped "$1" python "${@:2}" 2>>"$OUT/err.log" | tee -a "$J"; }
 
-# What RESULTS.md still lacks after session 6, in three parts (PARTS="1 2 3" by default; a
-# short lease runs one, e.g. PARTS=1): 1 = the headline figures after sessions 6-8's changes
-# (HRL4IN at session 6's best point with the hand-written GRU backward pass, the door with the
-# fused ray caster at 64x64, HRL4IN at 32768 envs in 8 minibatches: 16.9 GiB of temp buffers
-# where 4 needed 32.5); 2 = the door physics profile (each part of the step switched off in
-# turn); 3 = the rest (HRL4IN with 1 epoch, to split rollout from SGD; depth 16/32 and the
-# caster alone; HRL4IN in 2 minibatches: 8192-row GRU matmuls, 28.9 GiB; the GRU scan unrolled;
-# the door at 65536; flat PPO rerun on this card).
-PARTS=${PARTS:-1 2 3}
+# What RESULTS.md still lacks after session 6, in four parts (PARTS="1 2 3 4" by default; a
+# short lease runs one, e.g. PARTS=1): 1 = the door physics profile (each part of the step
+# switched off in turn); 2 = the door's depth with the fused ray caster (and the caster alone);
+# 3 = HRL4IN after session 8's hand-written GRU backward pass: session 6's best point, the same
+# with 1 epoch (time per update = rollout + epochs x SGD, so the two split it) and 32768 envs in
+# 8 minibatches (16.9 GiB of temp buffers where 4 needed 32.5); 4 = the rest (HRL4IN in 2
+# minibatches: 8192-row GRU matmuls, 28.9 GiB; the GRU scan unrolled; the door at 65536; flat
+# PPO rerun on this card).
+PARTS=${PARTS:-1 2 3 4}
 for part in $PARTS; do
   case $part in
   1)
-    bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 4 "${SGD[@]}" --min-seconds 3
-    bench 60 benchmarks/door_env.py --batches 16384 --depths 0 64 --steps 20
-    bench 60 $T --algo hrl4in --envs 32768 --gru 512 --minibatches 8 "${SGD[@]}" --min-seconds 3
-    ;;
-  2)
     bench 180 benchmarks/door_env.py --batches 16384 --ablations --steps 20
     ;;
+  2)
+    bench 110 benchmarks/door_env.py --batches 16384 --depths 0 16 32 64 --steps 20
+    bench 45 benchmarks/depth_raycast.py --resolutions 16 64 --batch 16384
+    ;;
   3)
-    # 1 epoch instead of 4: time per update = rollout + epochs x SGD, so the two points split it.
+    bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 4 "${SGD[@]}" --min-seconds 3
     bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 4 "${SGD[@]}" --epochs 1 \
       --min-seconds 3
-    bench 60 benchmarks/door_env.py --batches 16384 --depths 16 32 --steps 20
-    bench 45 benchmarks/depth_raycast.py --resolutions 16 64 --batch 16384
+    bench 60 $T --algo hrl4in --envs 32768 --gru 512 --minibatches 8 "${SGD[@]}" --min-seconds 3
+    ;;
+  4)
     bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 2 "${SGD[@]}" --min-seconds 3
     bench 50 $T --algo hrl4in --envs 16384 --gru 512 --minibatches 4 --gru-unroll 4 "${SGD[@]}" \
       --min-seconds 3
