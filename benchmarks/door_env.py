@@ -5,7 +5,9 @@ measurement. Throughput: `jit(vmap(step))` inside a `lax.scan` of `--steps` step
 commands; compile_s is the first call (trace + compile + one run). `--ablations` profiles the
 physics without depth: the same throughput with the model's solver iterations halved, contact
 dimension 1, the arm's 8 capsule contact pairs removed, contacts off, or every constraint off
-(what each part of the step costs).
+(what each part of the step costs), each line with the model's contact slots and constraint rows
+and XLA's FLOP and byte count of one `mjx.step` (a while loop's body, e.g. one solver iteration,
+counts once).
 Stability (`--stability`, CPU MuJoCo): drift of the base and end-effector after 4 s of the same
 commands with 4, 5, 10 substeps against a 20-substep (0.005 s) reference.
 
@@ -24,6 +26,7 @@ import time
 import jax
 import mujoco
 import numpy as np
+from mujoco import mjx
 
 from hrl4in_jax import mjcf
 from hrl4in_jax.envs.door import DoorEnv
@@ -82,6 +85,20 @@ ABLATIONS = {
     "contacts off": _changed(_disable(mujoco.mjtDisableBit.mjDSBL_CONTACT)),
     "constraints off": _changed(_disable(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)),
 }
+
+
+def physics_cost(model: mujoco.MjModel) -> dict:
+    """MJX's fixed contact slots and constraint rows for `model`, and XLA's count of one step."""
+    mx = mjx.put_model(model)
+    dx = mjx.make_data(mx)
+    cost = jax.jit(mjx.step).lower(mx, dx).compile().cost_analysis()
+    cost = cost[0] if isinstance(cost, list) else cost
+    return {
+        "contact_slots": int(dx._impl.ncon),
+        "constraint_rows": int(dx._impl.nefc),
+        "mjx_step_kflop": round(float(cost["flops"]) / 1e3, 1),
+        "mjx_step_kbytes": round(float(cost["bytes accessed"]) / 1e3, 1),
+    }
 
 
 def throughput(
@@ -182,8 +199,11 @@ def main() -> None:
     if args.ablations:
         for name, make_model in ABLATIONS.items():
             model = make_model()
+            cost = physics_cost(model)
             for batch in args.batches:
-                _emit(ablation=name, **throughput(batch, 0, args.steps, args.repeats, model))
+                _emit(
+                    ablation=name, **cost, **throughput(batch, 0, args.steps, args.repeats, model)
+                )
         return
     for depth in args.depths:
         for batch in args.batches:

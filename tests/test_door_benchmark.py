@@ -39,3 +39,13 @@ def test_removing_the_arm_pairs_keeps_exactly_the_base_pairs():
     )
     assert base_only == {p for p in built if not {"forearm", "wrist"} & set(p)}
     assert len(base_only) == 7 and all("base_collision" in p for p in base_only)
+
+
+def test_physics_cost_counts_the_rows_the_pairs_make():
+    built = BENCH["physics_cost"](changed("as built"))
+    base_only = BENCH["physics_cost"](changed("arm contact pairs removed"))
+    # 10 rows without contacts (latch 1, grasp connect 3, 6 joint limits), then 4 pyramidal rows
+    # per condim-3 contact.
+    assert (built["contact_slots"], built["constraint_rows"]) == (21, 10 + 4 * 21)
+    assert (base_only["contact_slots"], base_only["constraint_rows"]) == (7, 10 + 4 * 7)
+    assert 0 < base_only["mjx_step_kflop"] < built["mjx_step_kflop"]
