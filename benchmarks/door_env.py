@@ -4,10 +4,10 @@ Each env step is 0.1 s of world time (all physics substeps). Prints one JSON lin
 measurement. Throughput: `jit(vmap(step))` inside a `lax.scan` of `--steps` steps with random
 commands; compile_s is the first call (trace + compile + one run). `--ablations` profiles the
 physics without depth: the same throughput with the model's solver iterations halved, contact
-dimension 1, the arm's 8 capsule contact pairs removed, contacts off, or every constraint off
-(what each part of the step costs), each line with the model's contact slots and constraint rows
-and XLA's FLOP and byte count of one `mjx.step` (a while loop's body, e.g. one solver iteration,
-counts once).
+dimension 1 (all pairs, or the arm's), the arm's 8 capsule contact pairs removed, contacts off,
+or every constraint off (what each part of the step costs), each line with the model's contact
+slots and constraint rows and XLA's FLOP and byte count of one `mjx.step` (a while loop's body,
+e.g. one solver iteration, counts once).
 Stability (`--stability`, CPU MuJoCo): drift of the base and end-effector after 4 s of the same
 commands with 4, 5, 10 substeps against a 20-substep (0.005 s) reference.
 
@@ -41,11 +41,14 @@ def _load_model() -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_path(str(mjcf.path(C.WORLD_XML)))
 
 
+ARM_PAIR_GEOMS = ("forearm", "wrist")  # the arm's collision capsules, geom1 of each arm pair
+
+
 def _without_arm_pairs() -> mujoco.MjModel:
     """The model with only the base's contact pairs (sphere-box): the capsule pairs' cost."""
     spec = mujoco.MjSpec.from_file(str(mjcf.path(C.WORLD_XML)))
     for pair in list(spec.pairs):
-        if pair.geomname1 in ("forearm", "wrist"):
+        if pair.geomname1 in ARM_PAIR_GEOMS:
             spec.delete(pair)
     return spec.compile()
 
@@ -69,6 +72,13 @@ def _condim_1(m: mujoco.MjModel) -> None:
     m.pair_dim[:] = 1
 
 
+def _arm_condim_1(m: mujoco.MjModel) -> None:
+    """Frictionless arm contacts (1 row each instead of 4); the base's pairs keep condim 3."""
+    arm = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name) for name in ARM_PAIR_GEOMS]
+    on_arm = np.isin(m.pair_geom1, arm) | np.isin(m.pair_geom2, arm)
+    m.pair_dim[:] = np.where(on_arm, 1, m.pair_dim)
+
+
 def _disable(flag: int):
     def apply(m: mujoco.MjModel) -> None:
         m.opt.disableflags |= flag
@@ -81,6 +91,7 @@ ABLATIONS = {
     "as built": _load_model,
     "solver iterations halved": _changed(_halve_solver),
     "contact pairs condim 1": _changed(_condim_1),
+    "arm contact pairs condim 1": _changed(_arm_condim_1),
     "arm contact pairs removed": _without_arm_pairs,
     "contacts off": _changed(_disable(mujoco.mjtDisableBit.mjDSBL_CONTACT)),
     "constraints off": _changed(_disable(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)),

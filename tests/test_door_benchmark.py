@@ -41,6 +41,13 @@ def test_removing_the_arm_pairs_keeps_exactly_the_base_pairs():
     assert len(base_only) == 7 and all("base_collision" in p for p in base_only)
 
 
+def test_arm_condim_1_drops_friction_only_on_the_arm_pairs():
+    model = changed("arm contact pairs condim 1")
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(model.ngeom)]
+    for a, b, dim in zip(model.pair_geom1, model.pair_geom2, model.pair_dim, strict=True):
+        assert dim == (1 if {"forearm", "wrist"} & {names[a], names[b]} else 3)
+
+
 def test_physics_cost_counts_the_rows_the_pairs_make():
     built = BENCH["physics_cost"](changed("as built"))
     base_only = BENCH["physics_cost"](changed("arm contact pairs removed"))
