@@ -32,7 +32,7 @@ PARTS=${PARTS:-1 2 3 4}
 for part in $PARTS; do
   case $part in
   1)
-    bench 180 benchmarks/door_env.py --batches 16384 --ablations --steps 20
+    bench 200 benchmarks/door_env.py --batches 16384 --ablations --steps 20
     ;;
   2)
     bench 110 benchmarks/door_env.py --batches 16384 --depths 0 16 32 64 --steps 20
