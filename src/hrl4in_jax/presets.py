@@ -192,7 +192,9 @@ PRESETS: dict[str, Preset] = {
     # 1.07/1.09/1.02/1.07× greedy (1.06/1.03/1.06/1.13×), and 46–69 % of subgoals reached
     # (constant: 5–42 %). Re-run after the GRU backward change (session 8, same seeds): 1.09/1.02×
     # and 1.03× for three, while seed 1.0 never selects base+arm (0.967 success, 1.58×) — the
-    # decay does not rule out a poor local optimum (README). At toy-hrl4in-quick's 4.1M steps
+    # decay does not rule out a poor local optimum (README). Its 7-seed CPU reproduction
+    # (experiments/results/toy_cpu_decay): 6/7 solved, all six at 1.02-1.09x sampling, the
+    # seventh at 0.43 success. At toy-hrl4in-quick's 4.1M steps
     # the decay comes too early (of 2 seeds, one never solved), so only the long preset has it.
     "toy-hrl4in-decay": Preset(
         "toy-hrl4in-gpu, the HL subgoal std decayed to 0.25× by the end (shorter sampled paths)",
