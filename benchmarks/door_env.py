@@ -98,15 +98,19 @@ ABLATIONS = {
 }
 
 
+def constraint_shape(model: mujoco.MjModel) -> dict:
+    """MJX's fixed contact slots and constraint rows for `model` (the solver's problem size)."""
+    dx = mjx.make_data(mjx.put_model(model))
+    return {"contact_slots": int(dx._impl.ncon), "constraint_rows": int(dx._impl.nefc)}
+
+
 def physics_cost(model: mujoco.MjModel) -> dict:
-    """MJX's fixed contact slots and constraint rows for `model`, and XLA's count of one step."""
+    """`constraint_shape` and XLA's FLOP and byte count of one `mjx.step` of `model`."""
     mx = mjx.put_model(model)
-    dx = mjx.make_data(mx)
-    cost = jax.jit(mjx.step).lower(mx, dx).compile().cost_analysis()
+    cost = jax.jit(mjx.step).lower(mx, mjx.make_data(mx)).compile().cost_analysis()
     cost = cost[0] if isinstance(cost, list) else cost
     return {
-        "contact_slots": int(dx._impl.ncon),
-        "constraint_rows": int(dx._impl.nefc),
+        **constraint_shape(model),
         "mjx_step_kflop": round(float(cost["flops"]) / 1e3, 1),
         "mjx_step_kbytes": round(float(cost["bytes accessed"]) / 1e3, 1),
     }

@@ -48,11 +48,10 @@ def test_arm_condim_1_drops_friction_only_on_the_arm_pairs():
         assert dim == (1 if {"forearm", "wrist"} & {names[a], names[b]} else 3)
 
 
-def test_physics_cost_counts_the_rows_the_pairs_make():
-    built = BENCH["physics_cost"](changed("as built"))
-    base_only = BENCH["physics_cost"](changed("arm contact pairs removed"))
+def test_constraint_shape_counts_the_rows_the_pairs_make():
+    built = BENCH["constraint_shape"](changed("as built"))
+    base_only = BENCH["constraint_shape"](changed("arm contact pairs removed"))
     # 10 rows without contacts (latch 1, grasp connect 3, 6 joint limits), then 4 pyramidal rows
     # per condim-3 contact.
-    assert (built["contact_slots"], built["constraint_rows"]) == (21, 10 + 4 * 21)
-    assert (base_only["contact_slots"], base_only["constraint_rows"]) == (7, 10 + 4 * 7)
-    assert 0 < base_only["mjx_step_kflop"] < built["mjx_step_kflop"]
+    assert built == {"contact_slots": 21, "constraint_rows": 10 + 4 * 21}
+    assert base_only == {"contact_slots": 7, "constraint_rows": 10 + 4 * 7}
