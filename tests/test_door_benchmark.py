@@ -14,9 +14,13 @@ def changed(name: str) -> mujoco.MjModel:
     return BENCH["ABLATIONS"][name]()
 
 
-def pair_geoms(model: mujoco.MjModel) -> set[tuple[str, str]]:
+ARM = set(BENCH["ARM_PAIR_GEOMS"])
+
+
+def pair_geoms(model: mujoco.MjModel) -> list[tuple[str, str]]:
+    """Each contact pair's two geom names, in the model's pair order."""
     names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(model.ngeom)]
-    return {(names[a], names[b]) for a, b in zip(model.pair_geom1, model.pair_geom2, strict=True)}
+    return [(names[a], names[b]) for a, b in zip(model.pair_geom1, model.pair_geom2, strict=True)]
 
 
 def test_each_ablation_changes_what_it_names():
@@ -33,19 +37,16 @@ def test_each_ablation_changes_what_it_names():
 
 
 def test_removing_the_arm_pairs_keeps_exactly_the_base_pairs():
-    built, base_only = (
-        pair_geoms(changed("as built")),
-        pair_geoms(changed("arm contact pairs removed")),
-    )
-    assert base_only == {p for p in built if not {"forearm", "wrist"} & set(p)}
+    built = set(pair_geoms(changed("as built")))
+    base_only = set(pair_geoms(changed("arm contact pairs removed")))
+    assert base_only == {p for p in built if not ARM & set(p)}
     assert len(base_only) == 7 and all("base_collision" in p for p in base_only)
 
 
 def test_arm_condim_1_drops_friction_only_on_the_arm_pairs():
     model = changed("arm contact pairs condim 1")
-    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(model.ngeom)]
-    for a, b, dim in zip(model.pair_geom1, model.pair_geom2, model.pair_dim, strict=True):
-        assert dim == (1 if {"forearm", "wrist"} & {names[a], names[b]} else 3)
+    for pair, dim in zip(pair_geoms(model), model.pair_dim, strict=True):
+        assert dim == (1 if ARM & set(pair) else 3)
 
 
 def test_constraint_shape_counts_the_rows_the_pairs_make():
