@@ -3,7 +3,10 @@
 # into a temporary target and puts it and the project on PYTHONPATH. The GPU image has jax+CUDA,
 # flax, optax, chex and orbax but no registry access; download the wheels here first with
 #   pip download --only-binary=:all: --python-version 3.12 --platform manylinux_2_28_x86_64 \
-#     --no-deps -d .wheels mujoco==3.17.0 mujoco-mjx==3.17.0 trimesh tyro ...
+#     --no-deps -d .wheels mujoco==3.17.0 mujoco-mjx==3.17.0 trimesh tyro docstring_parser \
+#     typeguard shtab typing_extensions tensorboardX rich markdown-it-py mdurl pygments mediapy
+# (36 MB; leave out imageio-ffmpeg: its 68 MB wheel alone passes the 64 MiB carry limit, and
+# nothing run on the GPU writes video).
 # Logs go to $OUT/setup.log (OUT defaults to gpu_out/); the device line is also printed.
 OUT=${OUT:-gpu_out}
 mkdir -p "$OUT"
