@@ -14,6 +14,7 @@ commands with 4, 5, 10 substeps against a 20-substep (0.005 s) reference.
     python benchmarks/door_env.py --batches 1 2 4 --depths 0 16 --steps 20
     python benchmarks/door_env.py --batches 1024 4096 16384 65536 --depths 0 16 32 64
     python benchmarks/door_env.py --batches 16384 --ablations
+    python benchmarks/door_env.py --batches 16384 --ablations "as built" "contacts off"
     python benchmarks/door_env.py --stability
 """
 
@@ -205,15 +206,20 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20, help="env steps per timed scan")
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--stability", action="store_true")
-    parser.add_argument("--ablations", action="store_true", help="physics profile, no depth")
+    parser.add_argument(
+        "--ablations",
+        nargs="*",
+        choices=list(ABLATIONS),
+        help="physics profile, no depth: the named ablations, or all of them when none is named",
+    )
     args = parser.parse_args()
     if args.stability:
         for record in stability():
             _emit(**record)
         return
-    if args.ablations:
-        for name, make_model in ABLATIONS.items():
-            model = make_model()
+    if args.ablations is not None:
+        for name in args.ablations or ABLATIONS:
+            model = ABLATIONS[name]()
             cost = physics_cost(model)
             for batch in args.batches:
                 _emit(

@@ -21,18 +21,21 @@ capped() {  # capped SECONDS CMD...: runs CMD for at most SECONDS, or what DEADL
 bench() { capped "$1" python "${@:2}" 2>>"$OUT/err.log" | tee -a "$J"; }
 
 # What RESULTS.md still lacks after session 6, in four parts (PARTS="1 2 3 4" by default; a
-# short lease runs one, e.g. PARTS=1): 1 = the door physics profile (each part of the step
-# switched off in turn); 2 = the door's depth with the fused ray caster (and the caster alone);
+# short lease runs one, e.g. PARTS=1): 1 = the door physics profile's three ablations session 11
+# did not reach (beside "as built" again) and the door without and with 64x64 depth at batch
+# 4096 and 65536; 2 = the door's depth with the fused ray caster (and the caster alone);
 # 3 = HRL4IN after session 8's hand-written GRU backward pass: session 6's best point, the same
 # with 1 epoch (time per update = rollout + epochs x SGD, so the two split it) and 32768 envs in
 # 8 minibatches (16.9 GiB of temp buffers where 4 needed 32.5); 4 = the rest (HRL4IN in 2
-# minibatches: 8192-row GRU matmuls, 28.9 GiB; the GRU scan unrolled; the door at 65536; flat
-# PPO rerun on this card).
+# minibatches: 8192-row GRU matmuls, 28.9 GiB; the GRU scan unrolled; flat PPO rerun on this
+# card).
 PARTS=${PARTS:-1 2 3 4}
 for part in $PARTS; do
   case $part in
   1)
-    bench 200 benchmarks/door_env.py --batches 16384 --ablations --steps 20
+    bench 140 benchmarks/door_env.py --batches 16384 --steps 20 --ablations "as built" \
+      "arm contact pairs removed" "contacts off" "constraints off"
+    bench 120 benchmarks/door_env.py --batches 4096 65536 --depths 0 64 --steps 20
     ;;
   2)
     bench 110 benchmarks/door_env.py --batches 16384 --depths 0 16 32 64 --steps 20
@@ -50,7 +53,6 @@ for part in $PARTS; do
       --min-seconds 3
     bench 60 $T --algo hrl4in --envs 32768 --gru 512 --minibatches 8 --gru-unroll 4 "${SGD[@]}" \
       --min-seconds 3
-    bench 60 benchmarks/door_env.py --batches 65536 --depths 0 64 --steps 20
     bench 60 $T --algo ppo --envs 1024 16384 --gru 512 --minibatches 8 "${SGD[@]}" --min-seconds 1
     ;;
   esac
