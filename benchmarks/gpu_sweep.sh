@@ -20,15 +20,14 @@ capped() {  # capped SECONDS CMD...: runs CMD for at most SECONDS, or what DEADL
 }
 bench() { capped "$1" python "${@:2}" 2>>"$OUT/err.log" | tee -a "$J"; }
 
-# What RESULTS.md still lacks after session 6, in four parts (PARTS="1 2 3 4" by default; a
-# short lease runs one, e.g. PARTS=1): 1 = the door physics profile's three ablations session 11
-# did not reach (beside "as built" again) and the door without and with 64x64 depth at batch
-# 4096 and 65536; 2 = the door's depth with the fused ray caster (and the caster alone);
+# The measurements RESULTS.md quotes from sessions 11 and 12, in four parts (PARTS="1 2 3 4" by
+# default; a short lease runs one, e.g. PARTS=1): 1 = the door physics profile's ablations that
+# session 11 did not reach (beside "as built" again) and the door without and with 64x64 depth at
+# batch 4096 and 65536; 2 = the door's depth with the fused ray caster (and the caster alone);
 # 3 = HRL4IN after session 8's hand-written GRU backward pass: session 6's best point, the same
 # with 1 epoch (time per update = rollout + epochs x SGD, so the two split it) and 32768 envs in
-# 8 minibatches (16.9 GiB of temp buffers where 4 needed 32.5); 4 = the rest (HRL4IN in 2
-# minibatches: 8192-row GRU matmuls, 28.9 GiB; the GRU scan unrolled; flat PPO rerun on this
-# card).
+# 8 minibatches; 4 = the rest (HRL4IN in 2 minibatches: 8192-row GRU matmuls; the GRU scan
+# unrolled; flat PPO on the same card).
 PARTS=${PARTS:-1 2 3 4}
 for part in $PARTS; do
   case $part in
