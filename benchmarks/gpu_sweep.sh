@@ -20,10 +20,11 @@ capped() {  # capped SECONDS CMD...: runs CMD for at most SECONDS, or what DEADL
 }
 bench() { capped "$1" python "${@:2}" 2>>"$OUT/err.log" | tee -a "$J"; }
 
-# The measurements RESULTS.md quotes from sessions 11 and 12, in four parts (PARTS="1 2 3 4" by
-# default; a short lease runs one, e.g. PARTS=1): 1 = the door physics profile's ablations that
-# session 11 did not reach (beside "as built" again) and the door without and with 64x64 depth at
-# batch 4096 and 65536; 2 = the door's depth with the fused ray caster (and the caster alone);
+# The GPU measurements of RESULTS.md since session 11, in four parts (PARTS="1 2 3 4" by
+# default; a short lease runs one, e.g. PARTS=1): 1 = what the door's GPU table still lacks after
+# session 12 (batch 1, 64 and 1024 at every depth; 16x16 and 32x32 at 4096 and 65536; the
+# profile's ablations are `--ablations` at 16384, as RESULTS.md quotes); 2 = the door's depth
+# with the fused ray caster (and the caster alone);
 # 3 = HRL4IN after session 8's hand-written GRU backward pass: session 6's best point, the same
 # with 1 epoch (time per update = rollout + epochs x SGD, so the two split it) and 32768 envs in
 # 8 minibatches; 4 = the rest (HRL4IN in 2 minibatches: 8192-row GRU matmuls; the GRU scan
@@ -32,9 +33,8 @@ PARTS=${PARTS:-1 2 3 4}
 for part in $PARTS; do
   case $part in
   1)
-    bench 140 benchmarks/door_env.py --batches 16384 --steps 20 --ablations "as built" \
-      "arm contact pairs removed" "contacts off" "constraints off"
-    bench 120 benchmarks/door_env.py --batches 4096 65536 --depths 0 64 --steps 20
+    bench 280 benchmarks/door_env.py --batches 1 64 1024 --depths 0 16 32 64 --steps 20
+    bench 100 benchmarks/door_env.py --batches 4096 65536 --depths 16 32 --steps 20
     ;;
   2)
     bench 110 benchmarks/door_env.py --batches 16384 --depths 0 16 32 64 --steps 20
