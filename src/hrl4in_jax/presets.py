@@ -179,7 +179,7 @@ PRESETS: dict[str, Preset] = {
     # 1e-4 instead: 1.26×/1.23×, greedy 1.06×/1.05×, but the HL degenerates to base+arm ≈ 100 %
     # with 1–6 % subgoal success.
     "toy-hrl4in-gpu": Preset(
-        "HRL4IN on the toy env, small GRU, shaped reward, 64 envs × 128; the 7-seed GPU run",
+        "HRL4IN on the toy env, small GRU, shaped reward, 64 envs × 128 (session 6's GPU run)",
         _HRL4IN_GPU,
     ),
     # toy-hrl4in-gpu with the HL subgoal std decayed linearly to 0.25× the authors' floor by the
@@ -194,10 +194,11 @@ PRESETS: dict[str, Preset] = {
     # and 1.03× for three, while seed 1.0 never selects base+arm (0.967 success, 1.58×) — the
     # decay does not rule out a poor local optimum (README). Its 7-seed CPU reproduction
     # (experiments/results/toy_cpu_decay): 6/7 solved, all six at 1.02-1.09x sampling, the
-    # seventh at 0.43 success. At toy-hrl4in-quick's 4.1M steps
+    # seventh at 0.43 success; on one H100 (experiments/results/toy) 7/7 solved, best 1.02×. At
+    # toy-hrl4in-quick's 4.1M steps
     # the decay comes too early (of 2 seeds, one never solved), so only the long preset has it.
     "toy-hrl4in-decay": Preset(
-        "toy-hrl4in-gpu, the HL subgoal std decayed to 0.25× by the end (shorter sampled paths)",
+        "toy-hrl4in-gpu, subgoal std decayed to 0.25× by the end; the 7-seed H100 reproduction",
         dataclasses.replace(
             _HRL4IN_GPU, hrl=dataclasses.replace(_HRL4IN_GPU.hrl, subgoal_std_final=0.25)
         ),
