@@ -26,8 +26,8 @@ bench() {  # JSON lines only into $J (mujoco-mjx prints its optional-import noti
 # default; a short lease runs one, e.g. PARTS=1): 1 = the door's small-batch points (batch 1, 64
 # and 1024 at every depth; 16x16 and 32x32 at 4096 and 65536), which with part 2 and session 12's
 # 4096 / 65536 runs make RESULTS.md's sweep over batch (the profile's ablations are `--ablations`
-# at 16384, as RESULTS.md quotes); 2 = the door's depth
-# with the fused ray caster (and the caster alone);
+# at 16384, as RESULTS.md quotes); 2 = the door's depth with the fused ray caster (and the
+# caster alone);
 # 3 = HRL4IN after session 8's hand-written GRU backward pass: session 6's best point, the same
 # with 1 epoch (time per update = rollout + epochs x SGD, so the two split it) and 32768 envs in
 # 8 minibatches; 4 = the rest (HRL4IN in 2 minibatches: 8192-row GRU matmuls; the GRU scan
