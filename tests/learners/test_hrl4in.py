@@ -68,6 +68,18 @@ def test_first_minibatch_replays_the_rollout_exactly(run):
         assert m["nonfinite"] == 0
 
 
+def test_chunked_ll_and_packed_hl_replays_match_the_rollout():
+    """64 steps: the LL replays in chunks (its resets are option starts, ≤ `option_len` apart)
+    and the HL over its packed decisions; both first minibatches still replay the rollout."""
+    config = dataclasses.replace(SMALL, num_steps=64, total_env_steps=4 * 64 * 3)
+    learner = hrl4in.make_train(config)
+    ts = jax.jit(learner.init)(jax.random.PRNGKey(7))
+    _, m = jax.jit(learner.update)(ts)
+    assert m["ratio_dev_first"] < 1e-5
+    assert m["hl/ratio_dev_first"] < 1e-5
+    assert m["nonfinite"] == 0
+
+
 def test_log_probs_are_of_the_unmasked_samples_and_replay_matches(run):
     _, ts0, _, _ = run
     setup, _, traj = _collect(ts0)

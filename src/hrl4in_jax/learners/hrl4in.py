@@ -30,7 +30,7 @@ from hrl4in_jax.rl.hrl_rollout import (
     collect_hrl,
     ll_observation,
 )
-from hrl4in_jax.rl.learner_update import Sequences, ppo_learner_update, sgd_summary
+from hrl4in_jax.rl.learner_update import Sequences, pack_counted, ppo_learner_update, sgd_summary
 from hrl4in_jax.rl.option_gae import option_gae
 from hrl4in_jax.rl.ppo_update import make_optimizer
 
@@ -76,7 +76,8 @@ def make_setup(config: TrainConfig) -> HRLSetup:
         env=env,
         space=space,
         hl_model=make_hl_network(space, config),
-        ll_model=make_network(env.action_spec, config.network),
+        # the LL resets at every option start, at most `option_len` steps apart
+        ll_model=make_network(env.action_spec, config.network).clone(reset_span=hrl.option_len),
         use_selector=hrl.use_selector,
         option_len=hrl.option_len,
         intrinsic=hrl.intrinsic,
@@ -225,7 +226,7 @@ def make_train(config: TrainConfig) -> Learner:
             ts.hl_params,
             ts.hl_opt_state,
             start.hl_hidden,
-            seqs,
+            pack_counted(seqs),  # its replays then run over the decisions only
             key=key,
             update=ts.update,
             num_updates=num_updates,

@@ -32,24 +32,32 @@ class GRU(nn.Module):
     h' = (1 − z) ⊙ n + z ⊙ h. The input projection of all steps is one matmul outside the time
     scan, so only `h @ U` is sequential (and its backward pass is hand-written, see `gru_scan`).
     Where `keep` is false the step's output is computed but the carried state stays as it was
-    (the HL, whose state moves only at decisions).
-    `__call__(hidden [B, G], x [T, B, D], reset [T, B], keep [T, B] | None)
+    (the HL, whose state moves only at decisions). `reset_span`: no run of steps without a
+    reset is longer (the LL, reset at every option start), so long replays run in chunks.
+    `steps` (an int array): only the first so many steps run (later outputs are zeros).
+    `__call__(hidden [B, G], x [T, B, D], reset [T, B], keep [T, B] | None, steps)
     -> (hidden [B, G], outputs [T, B, G])`; `unroll` steps run per iteration of the time scan.
     """
 
     features: int
     unroll: int = 1
+    reset_span: int | None = None
 
     @nn.compact
     def __call__(
-        self, hidden: jax.Array, x: jax.Array, reset: jax.Array, keep: jax.Array | None = None
+        self,
+        hidden: jax.Array,
+        x: jax.Array,
+        reset: jax.Array,
+        keep: jax.Array | None = None,
+        steps: jax.Array | None = None,
     ) -> tuple[jax.Array, jax.Array]:
         g = self.features
         keep = jnp.ones_like(reset) if keep is None else keep
         gx = _dense(3 * g, "input")(x)  # [T, B, 3G]
         kernel = self.param("hidden_kernel", _orthogonal(1.0), (g, 3 * g))
         bias = self.param("hidden_bias", _zeros, (3 * g,))
-        return gru_scan(hidden, gx, reset, keep, kernel, bias, self.unroll)
+        return gru_scan(hidden, gx, reset, keep, kernel, bias, self.unroll, self.reset_span, steps)
 
 
 class SpatialEncoder(nn.Module):
@@ -95,7 +103,9 @@ class ActorCritic(nn.Module):
     end, dist with leaves [T, B, ...], value [T, B])`; the encoders, the GRU's input projection
     and the heads then run on all T·B entries at once. `head` is any module mapping the GRU
     output to a distribution (see `heads`). An optional `keep` (shaped like `reset`) leaves the
-    returned/carried state unchanged where false (see `GRU`).
+    returned/carried state unchanged where false (see `GRU`); `reset_span`, a promise that
+    `reset` comes at least every so many steps, lets long replays run in chunks, and `steps`
+    stops a replay early (see `GRU`).
     """
 
     head: nn.Module
@@ -105,6 +115,7 @@ class ActorCritic(nn.Module):
     conv_kernels: tuple[int, ...] = (3, 3, 3)
     conv_strides: tuple[int, ...] = (1, 1, 1)
     gru_unroll: int = 1
+    reset_span: int | None = None
 
     @nn.compact
     def __call__(
@@ -113,6 +124,7 @@ class ActorCritic(nn.Module):
         obs: dict[str, jax.Array],
         reset: jax.Array,
         keep: jax.Array | None = None,
+        steps: jax.Array | None = None,
     ) -> tuple[jax.Array, Any, jax.Array]:
         sequence = reset.ndim == 2
         if not sequence:  # one step is a sequence of length 1
@@ -132,8 +144,8 @@ class ActorCritic(nn.Module):
             )
             features.append(_per_entry(encoder, obs[k].astype(jnp.float32)))
         x = jnp.concatenate(features, axis=-1)  # [T, B, F]
-        gru = GRU(self.gru_size, self.gru_unroll, name="gru")
-        hidden, out = gru(hidden, x, reset, keep)  # out [T, B, G]
+        gru = GRU(self.gru_size, self.gru_unroll, self.reset_span, name="gru")
+        hidden, out = gru(hidden, x, reset, keep, steps)  # out [T, B, G]
         if not sequence:
             out = out[0]
         value = _dense(1, "value")(out)[..., 0]
@@ -170,10 +182,12 @@ def unroll(
     obs: dict[str, jax.Array],
     reset: jax.Array,
     keep: jax.Array | None = None,
+    steps: jax.Array | None = None,
 ) -> tuple[jax.Array, Any, jax.Array]:
     """Replays whole sequences: `obs {k: [T, B, ...]}`, `reset [T, B]` from `hidden [B, G]`.
 
     Returns the final hidden state, the per-step distributions (leaves `[T, B, ...]`) and the
-    values `[T, B]`: what stepping `model` one step at a time gives (to float rounding).
+    values `[T, B]`: what stepping `model` one step at a time gives (to float rounding). With
+    `steps`, the GRU stops after that many steps (see `GRU`).
     """
-    return model.apply(params, hidden, obs, reset, keep)
+    return model.apply(params, hidden, obs, reset, keep, steps)

@@ -1,7 +1,8 @@
 """One recurrent PPO learner's update from its rollout sequences: schedules, replay loss, epochs.
 
 Shared by flat PPO and by each HRL4IN level, which differ only in what they store: the HL's
-entries count at decisions only (`mask`) and its recurrent state moves only there (`keep`).
+entries count at decisions only (`mask`) and its recurrent state moves only there (`keep`), so
+they are packed to the front of each env's sequence and its replays stop after them.
 """
 
 from __future__ import annotations
@@ -32,6 +33,22 @@ class Sequences:
     returns: jax.Array
     mask: jax.Array | None = None  # the entries that count (all when None)
     keep: jax.Array | None = None  # where the recurrent state moves (everywhere when None)
+    packed: bool = struct.field(pytree_node=False, default=False)  # `mask` is each env's prefix
+
+
+def pack_counted(seqs: Sequences) -> Sequences:
+    """Each env's entries that count (`mask`) moved to the front, in order, so replays can stop
+    after the longest run of them. Exact where the others neither move nor reset the recurrent
+    state (the HL between decisions); after packing, those do neither by construction."""
+    order = jnp.argsort(jnp.logical_not(seqs.mask).astype(jnp.int32), axis=0, stable=True)
+
+    def take(x):  # [T, N, ...], counted steps first
+        index = order.reshape(order.shape + (1,) * (x.ndim - 2))
+        return jnp.take_along_axis(x, index, axis=0)
+
+    seqs = jax.tree.map(take, seqs)
+    keep = seqs.mask if seqs.keep is None else seqs.keep & seqs.mask
+    return seqs.replace(reset=seqs.reset & seqs.mask, keep=keep, packed=True)
 
 
 def linear_decay(value: float, update: jax.Array, num_updates: int, anneal: bool) -> jax.Array:
@@ -79,6 +96,7 @@ def ppo_learner_update(
             ent_coef=ppo.ent_coef,
             mask=mb.mask,
             keep=mb.keep,
+            steps=jnp.max(jnp.sum(mb.mask, axis=0)) if mb.packed else None,
         )
 
     params, opt_state, metrics = ppo_epochs(

@@ -97,10 +97,12 @@ def recurrent_ppo_loss(
     ent_coef: float,
     mask: jax.Array | None = None,
     keep: jax.Array | None = None,
+    steps: jax.Array | None = None,
 ) -> tuple[jax.Array, dict[str, jax.Array]]:
     """`ppo_objective` of sequences `[T, B, ...]` replayed from `hidden0 [B, G]` (see `unroll`;
-    `keep` gates the recurrent state as in the rollout, `mask` the entries that count)."""
-    _, dist, value = unroll(model, params, hidden0, obs, reset, keep)
+    `keep` gates the recurrent state as in the rollout, `mask` the entries that count, `steps`
+    stops the replay after the entries that count where they come first)."""
+    _, dist, value = unroll(model, params, hidden0, obs, reset, keep, steps)
     return ppo_objective(
         dist.log_prob(action),
         old_log_prob,
