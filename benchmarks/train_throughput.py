@@ -6,7 +6,9 @@ epochs, minibatches, env_steps_per_s, compile_s, and the network's FLOPs per env
 in the rollout, plus the bootstrap forward on the final observation, plus forward + backward ≈
 3 forwards per epoch in the update) → achieved FLOP/s (and the fraction of `--peak-tflops`).
 HRL4IN (`--algo hrl4in`, toy-hrl4in's settings with GRU/envs/steps from the flags) counts both
-levels: the HL runs (and is replayed) at every step, plus its value of the final observation.
+levels as if the HL were replayed at every step, plus its value of the final observation: the
+nominal work (its replays skip the HL's held steps and add the LL's chunk lead-ins, see
+`hrl4in_jax.nn.gru_scan`), so `achieved_tflops` is the rate of that nominal work.
 Seeds are vmapped in one program, as the trainer runs them. `--devices D` splits the batch over a
 mesh of D devices as the trainer does (`--layout envs`: each seed's env batch; `seeds`: whole
 seeds); `--envs` is then the global env count per seed.
