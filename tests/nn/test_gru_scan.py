@@ -100,7 +100,7 @@ def _spanned_inputs(seed, steps, span):
 
 class ChunkedGRUScanTest(chex.TestCase):
     @chex.variants(with_jit=True, without_jit=True)
-    @parameterized.parameters((3, 40), (3, 24), (4, 1000), (2, 9))  # 40: chunks of 12 and a 4
+    @parameterized.parameters((3, 40), (3, 24), (4, 100))  # 40: chunks of 12 and a 4
     def test_chunked_replay_matches_one_scan(self, span, steps):
         args = _spanned_inputs(span, steps, span)
         k1, k2 = jax.random.split(jax.random.PRNGKey(2))

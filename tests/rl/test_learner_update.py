@@ -64,8 +64,8 @@ def test_packed_replay_gives_the_same_loss_and_gradients():
     packed = pack_counted(seqs)
     steps = jnp.max(jnp.sum(packed.mask, axis=0))
     assert int(steps) < T  # the packed replay really stops early
-    (want, want_m), want_g = jax.value_and_grad(loss, has_aux=True)(params, seqs)
     grad = jax.jit(jax.value_and_grad(loss, has_aux=True))
+    (want, want_m), want_g = grad(params, seqs)
     (got, got_m), got_g = grad(params, packed, steps)
     np.testing.assert_allclose(got, want, rtol=1e-5)
     np.testing.assert_allclose(got_m["approx_kl"], want_m["approx_kl"], rtol=1e-4, atol=1e-7)
