@@ -17,8 +17,8 @@ from hrl4in_jax.rl.hrl_rollout import collect_hrl, ll_observation
 SMALL = TrainConfig(
     algo="hrl4in",
     num_envs=4,
-    num_steps=24,
-    total_env_steps=4 * 24 * 3,
+    num_steps=32,  # long enough for the LL's chunked replay (chunks of 4·option_len)
+    total_env_steps=4 * 32 * 3,
     network=NetworkConfig(hidden_size=16, gru_size=16),
     ppo=PPOConfig(num_minibatches=2, update_epochs=2),
     hrl=HRLConfig(hl=PPOConfig(lr=1e-3, num_minibatches=2, update_epochs=2), hl_freeze_updates=2),
@@ -40,7 +40,7 @@ def run():
     return learner, ts0, states, metrics
 
 
-def _collect(ts0, num_steps=24):
+def _collect(ts0, num_steps=32):
     setup = hrl4in.make_setup(SMALL)
     run = jax.jit(lambda hp, lp, c: collect_hrl(setup, hp, lp, c, num_steps))
     return setup, *run(ts0.hl_params, ts0.ll_params, ts0.carry)
@@ -61,23 +61,13 @@ def test_frozen_hl_keeps_params_and_optimizer_state(run):
 
 
 def test_first_minibatch_replays_the_rollout_exactly(run):
+    """At 32 steps the LL replays in chunks (its resets, the option starts, are at most
+    `option_len` apart) and the HL over its packed decisions: both still match the rollout."""
     *_, metrics = run
     for m in metrics:
         assert m["ratio_dev_first"] == 0.0
         assert m["hl/ratio_dev_first"] < 1e-5  # the HL Gaussian's mean differs by float ulps
         assert m["nonfinite"] == 0
-
-
-def test_chunked_ll_and_packed_hl_replays_match_the_rollout():
-    """64 steps: the LL replays in chunks (its resets are option starts, ≤ `option_len` apart)
-    and the HL over its packed decisions; both first minibatches still replay the rollout."""
-    config = dataclasses.replace(SMALL, num_steps=64, total_env_steps=4 * 64 * 3)
-    learner = hrl4in.make_train(config)
-    ts = jax.jit(learner.init)(jax.random.PRNGKey(7))
-    _, m = jax.jit(learner.update)(ts)
-    assert m["ratio_dev_first"] < 1e-5
-    assert m["hl/ratio_dev_first"] < 1e-5
-    assert m["nonfinite"] == 0
 
 
 def test_log_probs_are_of_the_unmasked_samples_and_replay_matches(run):
