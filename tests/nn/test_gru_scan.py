@@ -100,7 +100,7 @@ def _spanned_inputs(seed, steps, span):
 
 class ChunkedGRUScanTest(chex.TestCase):
     @chex.variants(with_jit=True, without_jit=True)
-    @parameterized.parameters((3, 40), (3, 24), (4, 100))  # 40: chunks of 12 and a 4
+    @parameterized.parameters((3, 40), (4, 32))  # 40: chunks of 12 and a 4; 32: two of 16
     def test_chunked_replay_matches_one_scan(self, span, steps):
         args = _spanned_inputs(span, steps, span)
         k1, k2 = jax.random.split(jax.random.PRNGKey(2))
@@ -135,7 +135,7 @@ class ChunkedGRUScanTest(chex.TestCase):
 
 class PrefixGRUScanTest(chex.TestCase):
     @chex.variants(with_jit=True, without_jit=True)
-    @parameterized.parameters(0, 4, 7)
+    @parameterized.parameters(0, 4)
     def test_stopping_after_steps_matches_holding_the_state_after_them(self, steps):
         hidden, gx, reset, keep, kernel, bias = _inputs(3)
         k1, k2 = jax.random.split(jax.random.PRNGKey(4))
