@@ -83,11 +83,16 @@ def _chunk_length(steps: int, span: int | None) -> int | None:
     return CHUNK_SPANS * span
 
 
+def _num_chunks(steps: int, length: int) -> int:
+    """C = ⌈T/L⌉: the last chunk may run past the sequence's end."""
+    return -(-steps // length)
+
+
 def _windows(x: jax.Array, length: int, before: int, after: int) -> jax.Array:
     """`x [T, B, ...]` → `[before + L + after, C·B, ...]`: chunk c's steps `cL − before …
     cL + L + after − 1`, zero (False) outside the sequence, C = ⌈T/L⌉."""
     steps = x.shape[0]
-    chunks = -(-steps // length)
+    chunks = _num_chunks(steps, length)
     pad = [(before, chunks * length - steps + after)] + [(0, 0)] * (x.ndim - 1)
     padded = jnp.pad(x, pad)
     index = jnp.arange(before + length + after)[:, None] + length * jnp.arange(chunks)
@@ -97,7 +102,7 @@ def _windows(x: jax.Array, length: int, before: int, after: int) -> jax.Array:
 
 def _unwindow(w: jax.Array, steps: int, length: int, start: int) -> jax.Array:
     """Window rows `start … start + L − 1` of every chunk, back in sequence order `[T, B, ...]`."""
-    chunks = -(-steps // length)
+    chunks = _num_chunks(steps, length)
     core = w[start : start + length].reshape(length, chunks, -1, *w.shape[2:])  # [L, C, B, ...]
     return jnp.swapaxes(core, 0, 1).reshape(chunks * length, *core.shape[2:])[:steps]
 
@@ -112,7 +117,7 @@ def _in_chunk(x: jax.Array, chunks: int, first: bool) -> jax.Array:
 def _scan_chunked(hidden, gx, reset, keep, kernel, bias, unroll, with_gates, length, lead):
     """`_scan`'s results, computed as side-by-side chunks."""
     steps, batch = reset.shape
-    chunks = -(-steps // length)
+    chunks = _num_chunks(steps, length)
     win = functools.partial(_windows, length=length, before=lead, after=0)
     h0 = _in_chunk(hidden, chunks, first=True)
     last, saved = _scan(h0, win(gx), win(reset), win(keep), kernel, bias, unroll, with_gates)
@@ -123,7 +128,7 @@ def _scan_chunked(hidden, gx, reset, keep, kernel, bias, unroll, with_gates, len
 def _reverse_chunked(ct_last, saved, ct_out, reset, keep, kernel, unroll, length, lead):
     """`_reverse_scan`'s results, computed as side-by-side chunks."""
     steps, batch = reset.shape
-    chunks = -(-steps // length)
+    chunks = _num_chunks(steps, length)
     win = functools.partial(_windows, length=length, before=0, after=lead)
     ct0 = _in_chunk(ct_last, chunks, first=False)
     inputs = [win(x) for x in (*saved, ct_out, reset, keep)]
@@ -187,6 +192,8 @@ def _reverse_prefix(ct_last, saved, ct_out, reset, keep, kernel, steps):
 
 def _forward_any(hidden, gx, reset, keep, kernel, bias, steps, unroll, span, with_gates):
     """The forward pass on the schedule the arguments allow."""
+    if steps is not None and span is not None:
+        raise ValueError("gru_scan: expected at most one of steps and span, got both")
     if steps is not None:
         return _scan_prefix(hidden, gx, reset, keep, kernel, bias, with_gates, steps)
     length = _chunk_length(gx.shape[0], span)
@@ -209,8 +216,6 @@ def gru_scan(hidden, gx, reset, keep, kernel, bias, unroll=1, span=None, steps=N
     data guarantee it. `steps` (an int array): only the first `steps` steps run; later ones
     leave the state unchanged and output zeros.
     """
-    if steps is not None and span is not None:
-        raise ValueError("gru_scan: expected at most one of steps and span, got both")
     return _forward_any(hidden, gx, reset, keep, kernel, bias, steps, unroll, span, False)
 
 
