@@ -1,7 +1,7 @@
 """hrl4in_jax: HRL4IN (hierarchical RL for interactive navigation) end to end in JAX."""
 
-from hrl4in_jax import xla_workarounds
+from hrl4in_jax import xla_flags
 
-xla_workarounds.apply()
+xla_flags.apply()
 
 __version__ = "0.1.0"

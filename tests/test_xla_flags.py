@@ -1,10 +1,11 @@
-"""Regressions: programs vmapped over seeds that deadlocked in jaxlib 0.10's CPU runtime."""
+"""The XLA flags the package sets, and regressions: programs vmapped over seeds that deadlocked
+in jaxlib 0.10's CPU runtime."""
 
 import os
 import subprocess
 import sys
 
-from hrl4in_jax import xla_workarounds
+from hrl4in_jax import xla_flags
 
 SCRIPT = """
 import dataclasses, jax
@@ -53,21 +54,23 @@ def test_four_seed_init_with_dense_256_finishes_on_cpu():
     _finishes(INIT_SCRIPT)
 
 
-def test_flag_is_added_once_and_a_users_setting_wins(monkeypatch):
-    monkeypatch.setattr(xla_workarounds.importlib.metadata, "version", lambda _: "0.10.2")
+def test_flags_are_added_once_and_a_users_setting_wins(monkeypatch):
+    monkeypatch.setattr(xla_flags.importlib.metadata, "version", lambda _: "0.10.2")
     monkeypatch.setenv("XLA_FLAGS", "--xla_dump_to=/tmp/x")
-    xla_workarounds.apply()
-    xla_workarounds.apply()
+    xla_flags.apply()
+    xla_flags.apply()
     flags = os.environ["XLA_FLAGS"]
-    assert flags.count(xla_workarounds.CPU_SCHEDULER_FLAG) == 1
     assert flags.startswith("--xla_dump_to=/tmp/x ")
-    monkeypatch.setenv("XLA_FLAGS", f"{xla_workarounds.CPU_SCHEDULER_FLAG}=true")
-    xla_workarounds.apply()
-    assert os.environ["XLA_FLAGS"] == f"{xla_workarounds.CPU_SCHEDULER_FLAG}=true"
+    assert flags.count(xla_flags.CPU_SCHEDULER_FLAG) == 1
+    assert flags.count(f"{xla_flags.GPU_DETERMINISM_FLAG}=true") == 1
+    mine = f"{xla_flags.CPU_SCHEDULER_FLAG}=true {xla_flags.GPU_DETERMINISM_FLAG}=false"
+    monkeypatch.setenv("XLA_FLAGS", mine)
+    xla_flags.apply()
+    assert os.environ["XLA_FLAGS"] == mine
 
 
-def test_other_jaxlib_versions_are_left_alone(monkeypatch):
-    monkeypatch.setattr(xla_workarounds.importlib.metadata, "version", lambda _: "0.11.2")
+def test_other_jaxlib_versions_get_only_the_gpu_flag(monkeypatch):
+    monkeypatch.setattr(xla_flags.importlib.metadata, "version", lambda _: "0.11.2")
     monkeypatch.delenv("XLA_FLAGS", raising=False)
-    xla_workarounds.apply()
-    assert "XLA_FLAGS" not in os.environ
+    xla_flags.apply()
+    assert os.environ["XLA_FLAGS"] == f"{xla_flags.GPU_DETERMINISM_FLAG}=true"

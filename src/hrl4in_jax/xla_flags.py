@@ -1,0 +1,40 @@
+"""XLA flags the package sets before jax starts its backends; a user's own XLA_FLAGS setting of
+any of them wins.
+
+- `--xla_gpu_deterministic_ops=true`: the same config and seed give the same numbers in every
+  process on the same GPU, so a run resumed from a checkpoint continues the identical trajectory.
+  Without it XLA's GPU compiler picks its kernels by timing them, and two processes compiling
+  the same program trained to different numbers (`benchmarks/determinism.py`); no effect on CPU.
+- `--xla_cpu_enable_concurrency_optimized_scheduler=false`, for jaxlib 0.10 only: its CPU runtime
+  can deadlock (every thread idle, the result never ready) when that scheduler overlaps
+  independent parts of one program that each use the intra-op thread pool: HRL4IN's two levels
+  updating side by side, vmapped over seeds, with GRU ≥ 64 on a 2-core machine
+  (`tests/test_xla_flags.py`). Set only for the jaxlib versions where we saw the bug and checked
+  the flag exists, since XLA aborts on flags it does not know.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import os
+
+GPU_DETERMINISM_FLAG = "--xla_gpu_deterministic_ops"
+CPU_SCHEDULER_FLAG = "--xla_cpu_enable_concurrency_optimized_scheduler"
+AFFECTED_JAXLIB = ("0.10.",)
+
+
+def apply() -> None:
+    """Appends the flags above to XLA_FLAGS, each unless XLA_FLAGS already names it."""
+    _add(GPU_DETERMINISM_FLAG, "true")
+    try:
+        version = importlib.metadata.version("jaxlib")
+    except importlib.metadata.PackageNotFoundError:
+        return
+    if version.startswith(AFFECTED_JAXLIB):
+        _add(CPU_SCHEDULER_FLAG, "false")
+
+
+def _add(flag: str, value: str) -> None:
+    flags = os.environ.get("XLA_FLAGS", "")
+    if flag not in flags:
+        os.environ["XLA_FLAGS"] = f"{flags} {flag}={value}".strip()
