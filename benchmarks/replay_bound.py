@@ -33,6 +33,7 @@ CHAIN_STEPS = 340  # a batch-1 chain about as long as one reference HL replay
 
 
 def best_seconds(fn, *args, repeats: int = 5) -> float:
+    """The fastest of `repeats` calls after a warm-up one (a shared box's noise only adds time)."""
     jax.block_until_ready(fn(*args))
     times = []
     for _ in range(repeats):
