@@ -291,3 +291,10 @@ def test_bad_checkpoint_choice(run_dir):
         load_run(run_dir, "newest")
     with pytest.raises(RunFolderError, match="no step 7"):
         load_run(run_dir, 7)
+
+
+@pytest.mark.parametrize("args", [[], ["RUN", "--episodes", "many"], ["RUN", "--bogus"]])
+def test_bad_arguments_give_one_line_errors(args, capsys):
+    assert cli.main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and "\n" not in err

@@ -57,11 +57,20 @@ def test_minibatches_must_divide_envs(capsys):
     assert err == "error: ppo.num_minibatches: expected a divisor of num_envs=12, got 8"
 
 
-@pytest.mark.parametrize("args", [["toy-nope"], ["--ppo.bogus", "1"], ["--num-envs", "many"]])
-def test_unknown_preset_or_field_or_bad_type_is_a_usage_error(args):
-    with pytest.raises(SystemExit) as exit_:
-        train.parse(args)
-    assert exit_.value.code == 2
+USAGE_ERRORS = {
+    "preset": (["toy-nope"], f"preset: expected one of {', '.join(PRESETS)}, got 'toy-nope'"),
+    "field": (["--ppo.bogus", "1"], "Unrecognized options: --ppo.bogus, 1"),
+    "type": (["--num-envs", "many"], "Error parsing --num-envs: invalid literal for int()"),
+    "choice": (["--algo", "hac"], "invalid choice 'hac' for argument '--algo'"),
+}
+
+
+@pytest.mark.parametrize("case", list(USAGE_ERRORS))
+def test_unknown_preset_or_field_or_bad_type_is_one_line_exiting_2(case, capsys):
+    args, expected = USAGE_ERRORS[case]
+    assert train.main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and err.startswith("error: ") and expected in err, err
 
 
 def test_preset_then_overrides():

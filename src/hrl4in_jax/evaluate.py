@@ -21,6 +21,7 @@ import tyro
 
 from hrl4in_jax.eval.batch import evaluate_run
 from hrl4in_jax.eval.run_loading import LoadedRun, load_run
+from hrl4in_jax.run.cli_parse import parse_cli
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,10 +104,10 @@ def report(run: LoadedRun, args: EvalArgs, summaries: list[dict[str, Any]]) -> d
 
 def main(argv: list[str] | None = None) -> int:
     """Runs the CLI; returns the exit code (0 done, 2 bad input)."""
-    args = tyro.cli(
-        EvalArgs, args=sys.argv[1:] if argv is None else argv, prog="python -m hrl4in_jax.evaluate"
-    )
     try:
+        args = parse_cli(
+            EvalArgs, sys.argv[1:] if argv is None else argv, prog="python -m hrl4in_jax.evaluate"
+        )
         run = load_run(args.run_dir, args.checkpoint)
         _, summaries = evaluate_run(
             run,

@@ -13,6 +13,7 @@ import dataclasses
 import datetime
 import importlib
 import json
+import re
 import sys
 from pathlib import Path
 from typing import Annotated, Literal
@@ -25,6 +26,7 @@ from hrl4in_jax.learners.api import Learner
 from hrl4in_jax.presets import DEFAULT_PRESET, PRESETS
 from hrl4in_jax.run import distributed, runner
 from hrl4in_jax.run.checkpoints import CheckpointError
+from hrl4in_jax.run.cli_parse import parse_cli
 from hrl4in_jax.run.placement import make_placement
 from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder, check_resumable
@@ -81,13 +83,17 @@ def parse(args: list[str]) -> tuple[str, TrainConfig, RunConfig]:
 
 
 def _cli(args: list[str], default: Job) -> Job:
-    return tyro.cli(
-        Job,
-        args=args,
-        default=default,
-        description=description(),
-        prog="python -m hrl4in_jax.train",
-    )
+    try:
+        return parse_cli(
+            Job, args, default=default, description=description(), prog="python -m hrl4in_jax.train"
+        )
+    except ValueError as e:  # tyro would also list None, the "no preset given" value
+        bad = re.search(r"invalid choice '(.*)' for argument 'preset'", str(e))
+        if bad is None:
+            raise
+        raise ValueError(
+            f"preset: expected one of {', '.join(PRESETS)}, got {bad.group(1)!r}"
+        ) from None
 
 
 def make_learner(config: TrainConfig) -> Learner:
