@@ -18,16 +18,19 @@ _BORDER = "╭╮╰╯│─ "
 
 
 def parse_cli(cls: type[T], args: Sequence[str], **kwargs: Any) -> T:
-    """`tyro.cli(cls, args=args, **kwargs)`; `--help` still prints and exits."""
+    """`tyro.cli(cls, args=args, **kwargs)`; `--help` still prints and exits, and anything else
+    tyro writes to stderr (a warning) is passed on."""
     captured = io.StringIO()
     try:
         with contextlib.redirect_stderr(captured):
-            return tyro.cli(cls, args=list(args), **kwargs)
+            result = tyro.cli(cls, args=list(args), **kwargs)
     except SystemExit as e:
-        if e.code != 2:
-            sys.stderr.write(captured.getvalue())
-            raise
-        raise ValueError(one_line(captured.getvalue())) from None
+        if e.code == 2:
+            raise ValueError(one_line(captured.getvalue())) from None
+        sys.stderr.write(captured.getvalue())
+        raise
+    sys.stderr.write(captured.getvalue())
+    return result
 
 
 def one_line(box: str) -> str:
