@@ -46,7 +46,7 @@ def test_nearby_start_table_is_every_close_pair_in_the_right_room():
 
 def test_nearby_env_resets_within_the_radius():
     env = NearbyToyEnv(start_radius=3, max_steps=12)
-    states = jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), 256))
+    states = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), 256))
     s = states.env_state
     dist = np.abs(np.asarray(s.row - s.target_row)) + np.abs(np.asarray(s.col - s.target_col))
     assert dist.min() >= 1 and dist.max() <= 3

@@ -21,13 +21,17 @@ SMALL = TrainConfig(
     total_env_steps=4 * 32 * 3,
     network=NetworkConfig(hidden_size=16, gru_size=16),
     ppo=PPOConfig(num_minibatches=2, update_epochs=2),
-    hrl=HRLConfig(hl=PPOConfig(lr=1e-3, num_minibatches=2, update_epochs=2), hl_freeze_updates=2),
+    hrl=HRLConfig(
+        hl=PPOConfig(lr=1e-3, num_minibatches=2, update_epochs=2),
+        hl_freeze_updates=2,
+        subgoal_std_final=0.25,
+    ),
 )
 
 
 @pytest.fixture(scope="module")
 def run():
-    """Three updates of a tiny config (HL frozen for the first two), plus one rollout."""
+    """Three updates of a tiny config (HL frozen for the first two, subgoal std scheduled)."""
     learner = hrl4in.make_train(SMALL)
     ts0 = jax.jit(learner.init)(jax.random.PRNGKey(3))
     states, metrics = [], []
@@ -51,12 +55,13 @@ def test_frozen_hl_keeps_params_and_optimizer_state(run):
     same = lambda a, b: all(
         np.array_equal(x, y) for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True)
     )
+    learned = lambda params: params["params"]  # without the std schedule's scale (set, not learned)
     assert [int(m["hl_frozen"]) for m in metrics] == [1, 1, 0]
     for ts in states[:2]:
-        assert same(ts.hl_params, ts0.hl_params)
+        assert same(learned(ts.hl_params), learned(ts0.hl_params))
         assert same(ts.hl_opt_state, ts0.hl_opt_state)
         assert not same(ts.ll_params, ts0.ll_params)
-    assert not same(states[2].hl_params, ts0.hl_params)
+    assert not same(learned(states[2].hl_params), learned(ts0.hl_params))
     assert not same(states[2].hl_opt_state, ts0.hl_opt_state)
 
 
@@ -74,13 +79,14 @@ def test_log_probs_are_of_the_unmasked_samples_and_replay_matches(run):
     _, ts0, _, _ = run
     setup, _, traj = _collect(ts0)
     obs = ll_observation(traj.obs, traj.ll_extra)
-    _, dist, value = unroll(setup.ll_model, ts0.ll_params, ts0.carry.ll_hidden, obs, traj.decision)
+    replay = jax.jit(lambda *a: unroll(*a)[1:], static_argnums=0)  # eager replays compile slowly
+    dist, value = replay(setup.ll_model, ts0.ll_params, ts0.carry.ll_hidden, obs, traj.decision)
     np.testing.assert_allclose(dist.log_prob(traj.ll_action), traj.ll_log_prob, atol=1e-5)
     np.testing.assert_allclose(value, traj.ll_value, atol=1e-5)
     # Some stored LL actions command a component that the selector masked out.
     masked = np.asarray(traj.ll_extra["action_mask"]) == 0
     assert np.any((np.asarray(traj.ll_action) != 0) & masked)
-    _, hl_dist, hl_value = unroll(
+    hl_dist, hl_value = replay(
         setup.hl_model,
         ts0.hl_params,
         ts0.carry.hl_hidden,
@@ -110,45 +116,36 @@ def test_options_carry_over_and_respect_t(run):
     assert np.all((sel[1:] == sel[:-1]) | dec[1:])
 
 
-def test_chunked_updates_equal_one_scan():
-    learner = hrl4in.make_train(SMALL)
-    ts = jax.jit(learner.init)(jax.random.PRNGKey(5))
-    scan = jax.jit(lambda s, n: run_updates(learner, s, n), static_argnums=1)
-    whole, m_whole = scan(ts, 2)
-    half, m1 = scan(ts, 1)
-    half, m2 = scan(half, 1)
-    for a, b in zip(jax.tree.leaves(whole), jax.tree.leaves(half), strict=True):
+def test_a_scan_of_updates_equals_the_updates_one_by_one(run):
+    """What the runner's chunks rely on: options and carries straddle update boundaries intact."""
+    learner, ts0, states, metrics = run
+    whole, m_whole = jax.jit(lambda s: run_updates(learner, s, 3))(ts0)
+    for a, b in zip(jax.tree.leaves(whole), jax.tree.leaves(states[-1]), strict=True):
         np.testing.assert_array_equal(a, b)
-    np.testing.assert_array_equal(
-        m_whole["loss/total"], np.concatenate([m1["loss/total"], m2["loss/total"]])
-    )
+    np.testing.assert_array_equal(m_whole["loss/total"], [m["loss/total"] for m in metrics])
 
 
-def test_subgoal_std_schedule_reaches_its_final_scale_and_gets_no_gradient():
-    hrl = dataclasses.replace(SMALL.hrl, hl_freeze_updates=0, subgoal_std_final=0.25)
-    config = dataclasses.replace(SMALL, hrl=hrl)
-    learner = hrl4in.make_train(config)
-    ts = jax.jit(learner.init)(jax.random.PRNGKey(3))
-    setup = hrl4in.make_setup(config)
-    floor = np.asarray(hrl.subgoal_min_std)
-    step = jax.jit(learner.update)
-    scales = []
-    for _ in range(3):  # 3 updates: scale 1, 0.625, 0.25 (linear over update 0 … num_updates − 1)
-        ts, m = step(ts)
-        scales.append(float(m["hl/subgoal_std_scale"]))
-        (scale,) = jax.tree.leaves(ts.hl_params[SCHEDULE])
-        assert float(scale) == scales[-1]  # what the update set survives its own Adam step
-    np.testing.assert_allclose(scales, [1.0, 0.625, 0.25])
-    _, dist, _ = setup.hl_model.apply(
+def test_subgoal_std_schedule_reaches_its_final_scale_and_gets_no_gradient(run):
+    _, _, states, metrics = run
+    scales = [float(jax.tree.leaves(ts.hl_params[SCHEDULE])[0]) for ts in states]
+    np.testing.assert_allclose(scales, [1, 0.625, 0.25])  # linear over update 0 … num_updates − 1
+    # what each update set is what it reports: the unfrozen last one's Adam step left it alone
+    assert scales == [float(m["hl/subgoal_std_scale"]) for m in metrics]
+    ts = states[-1]
+    setup = hrl4in.make_setup(SMALL)
+    apply = jax.jit(setup.hl_model.apply)
+    _, dist, _ = apply(
         ts.hl_params, ts.carry.hl_hidden, ts.carry.env_state.obs, ts.carry.episode_start
     )
     (b,) = [
         x for p, x in jax.tree_util.tree_leaves_with_path(ts.hl_params) if "std_param" in str(p)
     ]
+    floor = np.asarray(SMALL.hrl.subgoal_min_std)
     unscaled = np.maximum(jax.nn.softplus(np.asarray(b)), floor)
     subgoal_std = np.asarray(dist.parts[0].std)  # [N, 4]
     np.testing.assert_allclose(subgoal_std, np.broadcast_to(unscaled * 0.25, subgoal_std.shape))
-    default = jax.eval_shape(hrl4in.make_train(SMALL).init, jax.random.PRNGKey(0))
+    constant = dataclasses.replace(SMALL, hrl=dataclasses.replace(SMALL.hrl, subgoal_std_final=1.0))
+    default = jax.eval_shape(hrl4in.make_train(constant).init, jax.random.PRNGKey(0))
     assert SCHEDULE not in default.hl_params  # the authors' constant std: no extra state
 
 

@@ -66,7 +66,7 @@ class GRUScanTest(chex.TestCase):
 
         argnums = (0, 1, 4, 5)
         got = self.variant(jax.value_and_grad(_loss(ours, weights), argnums))(*args)
-        want = jax.value_and_grad(_loss(_reference, weights), argnums)(*args)
+        want = jax.jit(jax.value_and_grad(_loss(_reference, weights), argnums))(*args)
         _assert_same_value_and_grads(got, want)
 
     def test_gradients_match_under_vmap(self):
@@ -76,7 +76,7 @@ class GRUScanTest(chex.TestCase):
         argnums = (0, 1, 4, 5)
 
         def grads(scan):
-            return jax.vmap(jax.grad(_loss(scan, weights), argnums))(*args)
+            return jax.jit(jax.vmap(jax.grad(_loss(scan, weights), argnums)))(*args)
 
         for g, w in zip(grads(gru_scan), grads(_reference), strict=True):
             np.testing.assert_allclose(g, w, rtol=1e-4, atol=1e-5)
@@ -108,7 +108,7 @@ class ChunkedGRUScanTest(chex.TestCase):
         argnums = (0, 1, 4, 5)
         chunked = _loss(lambda *a: gru_scan(*a, 1, span), weights)
         got = self.variant(jax.value_and_grad(chunked, argnums))(*args)
-        want = jax.value_and_grad(_loss(_reference, weights), argnums)(*args)
+        want = jax.jit(jax.value_and_grad(_loss(_reference, weights), argnums))(*args)
         _assert_same_value_and_grads(got, want)
 
     def test_the_chunks_really_run_side_by_side(self):
@@ -126,7 +126,7 @@ class ChunkedGRUScanTest(chex.TestCase):
         argnums = (0, 1, 4, 5)
 
         def grads(scan):
-            return jax.vmap(jax.grad(_loss(scan, weights), argnums))(*args)
+            return jax.jit(jax.vmap(jax.grad(_loss(scan, weights), argnums)))(*args)
 
         chunked = grads(lambda *a: gru_scan(*a, 1, 3))
         for g, w in zip(chunked, grads(_reference), strict=True):
@@ -152,7 +152,7 @@ class PrefixGRUScanTest(chex.TestCase):
 
         argnums = (0, 1, 4, 5)
         got = self.variant(jax.value_and_grad(_loss(ours, weights), argnums))(*held)
-        want = jax.value_and_grad(_loss(reference, weights), argnums)(*held)
+        want = jax.jit(jax.value_and_grad(_loss(reference, weights), argnums))(*held)
         _assert_same_value_and_grads(got, want)
         # the unheld inputs give the same numbers: nothing after `steps` is read
         np.testing.assert_allclose(
@@ -169,13 +169,13 @@ class PrefixGRUScanTest(chex.TestCase):
         def loss(*a):
             return _loss(lambda *b: gru_scan(*b, steps=a[6]), weights)(*a[:6])
 
-        got = jax.vmap(jax.grad(loss, argnums))(*args, steps)
+        got = jax.jit(jax.vmap(jax.grad(loss, argnums)))(*args, steps)
         for s, n in enumerate((2, 6)):
             one = jax.tree.map(lambda x: x[s], args)  # noqa: B023
-            want = jax.grad(loss, argnums)(*one, jnp.int32(n))
+            want = jax.jit(jax.grad(loss, argnums))(*one, jnp.int32(n))
             for g, w in zip(got, want, strict=True):
                 np.testing.assert_allclose(g[s], w, rtol=1e-5, atol=1e-6)
-        _, out = jax.vmap(lambda *a: gru_scan(*a[:6], steps=a[6]))(*args, steps)
+        _, out = jax.jit(jax.vmap(lambda *a: gru_scan(*a[:6], steps=a[6])))(*args, steps)
         assert np.all(np.asarray(out[0, 2:]) == 0.0) and np.any(np.asarray(out[1, 5]) != 0.0)
 
     def test_steps_and_span_together_are_an_error(self):

@@ -18,10 +18,10 @@ N, T, G = 4, 24, 16
 def rollout():
     env = EpisodeStats(AutoReset(ToyEnv(max_steps=5)))  # truncations inside the rollout
     model = ActorCritic(head=MultiDiscreteHead((4, 3)), hidden_size=32, gru_size=G)
-    state = jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), N))
+    state = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), N))
     hidden = jax.random.normal(jax.random.PRNGKey(1), (N, G))  # as if mid-run
     reset = jnp.array([True, False, False, True])
-    params = model.init(jax.random.PRNGKey(2), hidden, state.obs, reset)
+    params = jax.jit(model.init)(jax.random.PRNGKey(2), hidden, state.obs, reset)
     carry0 = RolloutCarry(state, hidden, reset, jax.random.PRNGKey(3))
     carry, traj = jax.jit(lambda p, c: collect(env, model, p, c, T))(params, carry0)
     return model, params, carry0, carry, traj
@@ -33,12 +33,13 @@ def test_done_alignment_replay_matches_the_rollout(rollout):
     the rollout's own values and log-probs."""
     model, params, carry0, carry, traj = rollout
     assert bool(traj.truncated.any())
-    h_end, dist, values = unroll(model, params, carry0.hidden, traj.obs, traj.reset)
+    replay = jax.jit(lambda reset: unroll(model, params, carry0.hidden, traj.obs, reset))
+    h_end, dist, values = replay(traj.reset)
     np.testing.assert_allclose(values, traj.value, rtol=0, atol=1e-6)
     np.testing.assert_allclose(dist.log_prob(traj.action), traj.log_prob, rtol=0, atol=1e-6)
     np.testing.assert_allclose(h_end, carry.hidden, rtol=0, atol=1e-6)
     shifted = jnp.concatenate([jnp.zeros_like(traj.reset[:1]), traj.reset[:-1]])  # the bug
-    _, _, wrong = unroll(model, params, carry0.hidden, traj.obs, shifted)
+    _, _, wrong = replay(shifted)
     assert np.abs(np.asarray(wrong) - np.asarray(traj.value)).max() > 1e-3
 
 

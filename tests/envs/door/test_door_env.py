@@ -72,9 +72,11 @@ def test_vmap_equals_loop_and_random_rollouts_stay_finite(door_env, door_reset_t
     yaws = jnp.array([0.3, -2.0])
     keys = jax.random.split(jax.random.PRNGKey(2), batch)
     singles = [door_reset_to(yaws[i], keys[i]) for i in range(batch)]
-    states = jax.tree.map(lambda *xs: jnp.stack(xs), *singles)
+    states = jax.tree.map(lambda *xs: np.stack(xs), *singles)
     vstep = jax.jit(jax.vmap(door_env.step))
-    actions = jax.random.uniform(jax.random.PRNGKey(3), (steps, batch, 7), minval=-1.5, maxval=1.5)
+    actions = np.asarray(
+        jax.random.uniform(jax.random.PRNGKey(3), (steps, batch, 7), minval=-1.5, maxval=1.5)
+    )
     for t in range(steps):
         states = vstep(states, actions[t])
         singles = [door_step(s, actions[t, i]) for i, s in enumerate(singles)]

@@ -19,9 +19,13 @@ def scenes(env, reset_to):
     ids = env.ids
     for yaw in (0.0, 1.0, 2.5, -2.0):
         yield reset_to(jnp.float32(yaw), jax.random.PRNGKey(0)).env_state.data
-    d = reset_to(jnp.float32(0.3), jax.random.PRNGKey(0)).env_state.data
-    qpos = d.qpos.at[ids.door_qpos].set(0.9).at[ids.base_qpos[:2]].set(jnp.array([-0.9, 0.4]))
-    yield mjx.camlight(env.mjx_model, mjx.kinematics(env.mjx_model, d.replace(qpos=qpos)))
+    d = mujoco.MjData(env.model)  # posed by CPU MuJoCo: eager MJX kinematics compiles slowly
+    mujoco.mj_resetDataKeyframe(env.model, d, ids.home_key)
+    d.qpos[ids.door_qpos] = 0.9
+    d.qpos[ids.base_qpos] = (-0.9, 0.4, 0.3)
+    mujoco.mj_kinematics(env.model, d)
+    mujoco.mj_camlight(env.model, d)
+    yield mjx.put_data(env.model, d)
 
 
 def test_fused_rays_equal_mjx_ray_on_every_pixel(door_env, door_reset_to):
