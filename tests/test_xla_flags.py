@@ -1,30 +1,10 @@
-"""The XLA flags the package sets, and regressions: programs vmapped over seeds that deadlocked
-in jaxlib 0.10's CPU runtime."""
+"""The XLA flags the package sets, and a regression: a program vmapped over seeds that hung
+jaxlib 0.10's CPU runtime. (The scheduler deadlock's regression is the HRL4IN learning check,
+`tests/learners/test_hrl4in.py`, which runs its program in a fresh process for that reason.)"""
 
 import os
-import subprocess
-import sys
 
 from hrl4in_jax import xla_flags
-
-SCRIPT = """
-import dataclasses, jax
-from hrl4in_jax.presets import PRESETS
-from hrl4in_jax.learners import hrl4in
-from hrl4in_jax.learners.api import run_updates
-cfg = PRESETS["toy-hrl4in-quick"].config
-cfg = dataclasses.replace(cfg, num_steps=32, total_env_steps=32 * 32 * 4)
-learner = hrl4in.make_train(cfg)
-states = jax.jit(jax.vmap(learner.init))(jax.random.split(jax.random.PRNGKey(0), 2))
-out = jax.jit(jax.vmap(lambda s: run_updates(learner, s, 1)))(states)
-jax.block_until_ready(out)
-print("finished")
-"""
-
-
-def test_two_seed_hrl4in_update_finishes_on_cpu():
-    _finishes(SCRIPT)
-
 
 INIT_SCRIPT = """
 import dataclasses, jax
@@ -37,21 +17,10 @@ print("finished")
 """
 
 
-def _finishes(script: str) -> None:
-    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
-    run = subprocess.run(
-        [sys.executable, "-c", script],
-        env=dict(env, JAX_PLATFORMS="cpu"),
-        capture_output=True,
-        text=True,
-        timeout=240,
-    )
-    assert "finished" in run.stdout, run.stderr[-2000:]
-
-
-def test_four_seed_init_with_dense_256_finishes_on_cpu():
+def test_four_seed_init_with_dense_256_finishes_on_cpu(fresh_python):
     """Batched QRs of the orthogonal init (4 seeds, toy-ppo's Dense 256) used to hang."""
-    _finishes(INIT_SCRIPT)
+    run = fresh_python(INIT_SCRIPT, timeout_s=240)
+    assert "finished" in run.stdout, run.stderr[-2000:]
 
 
 def test_flags_are_added_once_and_a_users_setting_wins(monkeypatch):

@@ -8,9 +8,10 @@ any of them wins.
 - `--xla_cpu_enable_concurrency_optimized_scheduler=false`, for jaxlib 0.10 only: its CPU runtime
   can deadlock (every thread idle, the result never ready) when that scheduler overlaps
   independent parts of one program that each use the intra-op thread pool: HRL4IN's two levels
-  updating side by side, vmapped over seeds, with GRU ≥ 64 on a 2-core machine
-  (`tests/test_xla_flags.py`). Set only for the jaxlib versions where we saw the bug and checked
-  the flag exists, since XLA aborts on flags it does not know.
+  updating side by side, vmapped over seeds, on a 2-core machine (the regression: the HRL4IN
+  learning check in `tests/learners/test_hrl4in.py`, run in a fresh process). Set only for the
+  jaxlib versions where we saw the bug and checked the flag exists, since XLA aborts on flags it
+  does not know.
 """
 
 from __future__ import annotations

@@ -1,13 +1,13 @@
 """HRL4IN learner invariants: decision-step HL data, unmasked log-probs, frozen HL, replay."""
 
 import dataclasses
+import json
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from hrl4in_jax.config import EnvConfig, HRLConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.config import HRLConfig, NetworkConfig, PPOConfig, TrainConfig
 from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.api import run_updates
 from hrl4in_jax.nn.actor_critic import unroll
@@ -178,28 +178,43 @@ def test_config_validation_names_hrl_fields():
         bad.validate()
 
 
+# The learning check's program, run in a fresh process (below).
+REDUCED_TASK = """
+import json, jax, jax.numpy as jnp, numpy as np
+from hrl4in_jax.config import EnvConfig, HRLConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.learners import hrl4in
+from hrl4in_jax.learners.api import run_updates
+cfg = TrainConfig(
+    algo="hrl4in",
+    env=EnvConfig(start_radius=2, max_steps=8, timeout_terminal=True),
+    network=NetworkConfig(hidden_size=64, gru_size=32),
+    ppo=PPOConfig(lr=3e-3, clip_eps=0.1, ent_coef=0.03, num_minibatches=4, anneal_clip=True),
+    hrl=HRLConfig(
+        hl=PPOConfig(lr=3e-3, gamma=0.999, clip_eps=0.1, ent_coef=0.03, num_minibatches=4)
+    ),
+    num_envs=64,
+    num_steps=16,
+    total_env_steps=64 * 16 * 250,
+)
+learner = hrl4in.make_train(cfg)
+run = jax.jit(jax.vmap(lambda k: run_updates(learner, learner.init(k), cfg.num_updates)[1]))
+success = run(jax.vmap(jax.random.PRNGKey)(jnp.arange(4)))["success"]  # [seeds, updates]
+print(json.dumps(np.asarray(success).tolist()))
+"""
+
+
 @pytest.mark.slow
-def test_hrl4in_solves_a_reduced_toy_task():
+def test_hrl4in_solves_a_reduced_toy_task(fresh_python):
     """Starts 1–2 cells from the target in its room, 8-step limit (terminal, as the authors').
 
-    Four seeds vmapped: one seed's final success swings by ±0.1 with float rounding alone.
+    Four seeds vmapped: one seed's final success swings by ±0.1 with float rounding alone. The
+    run is a fresh process with only the flags the package sets itself: this program (both levels
+    updating side by side, vmapped over seeds) deadlocks jaxlib 0.10's CPU runtime without
+    `xla_flags`' scheduler flag, and a hang fails here at the time limit instead of stalling CI.
     """
-    cfg = TrainConfig(
-        algo="hrl4in",
-        env=EnvConfig(start_radius=2, max_steps=8, timeout_terminal=True),
-        network=NetworkConfig(hidden_size=64, gru_size=32),
-        ppo=PPOConfig(lr=3e-3, clip_eps=0.1, ent_coef=0.03, num_minibatches=4, anneal_clip=True),
-        hrl=HRLConfig(
-            hl=PPOConfig(lr=3e-3, gamma=0.999, clip_eps=0.1, ent_coef=0.03, num_minibatches=4)
-        ),
-        num_envs=64,
-        num_steps=16,
-        total_env_steps=64 * 16 * 250,
-    )
-    learner = hrl4in.make_train(cfg)
-    run = jax.jit(jax.vmap(lambda k: run_updates(learner, learner.init(k), cfg.num_updates)[1]))
-    metrics = run(jax.vmap(jax.random.PRNGKey)(jnp.arange(4)))
-    success = np.asarray(metrics["success"])  # [seeds, updates]
+    run = fresh_python(REDUCED_TASK)
+    assert run.returncode == 0, run.stderr[-2000:]
+    success = np.array(json.loads(run.stdout.strip().splitlines()[-1]))
     assert success[:, :5].mean() < 0.3
     final = success[:, -10:].mean(axis=1)
     assert final.mean() >= 0.85 and final.min() >= 0.75, final
