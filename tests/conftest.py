@@ -1,10 +1,8 @@
-"""Shared test fixtures: paths to the shared reference data, and fresh Python processes."""
+"""Shared test fixtures and hooks: paths to the shared reference data, and background jobs."""
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
+import background
 import pytest
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
@@ -17,18 +15,14 @@ def shared_dir() -> Path:
     return SHARED
 
 
-@pytest.fixture(scope="session")
-def fresh_python():
-    """Runs a script in a new CPU process whose only XLA flags are those the package sets."""
+@pytest.hookimpl(trylast=True)  # after -k and -m have deselected
+def pytest_collection_modifyitems(session, config, items):
+    """The tests that read a background job go last, so the others run beside the jobs."""
+    jobs = {id(item): background.jobs_named_by(getattr(item, "function", None)) for item in items}
+    items[:] = sorted(items, key=lambda item: bool(jobs[id(item)]))  # stable: order kept
+    if not config.option.collectonly:
+        background.start(j for item in items for j in jobs[id(item)])
 
-    def run(script: str, timeout_s: float = 300) -> subprocess.CompletedProcess:
-        env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
-        return subprocess.run(
-            [sys.executable, "-c", script],
-            env=dict(env, JAX_PLATFORMS="cpu"),
-            capture_output=True,
-            text=True,
-            timeout=timeout_s,
-        )
 
-    return run
+def pytest_sessionfinish(session, exitstatus):
+    background.stop()

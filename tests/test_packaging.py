@@ -9,6 +9,7 @@ import sys
 import tomllib
 from pathlib import Path
 
+import background
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,15 +50,17 @@ def _copy_sources(dest: Path) -> Path:
 
 
 def _run(args: list[str], **kwargs) -> subprocess.CompletedProcess:
-    out = subprocess.run(args, capture_output=True, text=True, timeout=300, **kwargs)
+    out = background.run(args, 300, **kwargs)
     if out.returncode:
         pytest.fail(f"{' '.join(args[:4])} … failed:\n{out.stdout[-3000:]}\n{out.stderr[-3000:]}")
     return out
 
 
-def test_wheel_installs_and_works_without_the_source_tree(tmp_path):
-    sources = _copy_sources(tmp_path / "sources")
-    dist, target, elsewhere = tmp_path / "dist", tmp_path / "target", tmp_path / "elsewhere"
+@background.job
+def installed_wheel(folder: Path) -> subprocess.CompletedProcess:
+    """Builds the wheel, installs it into a folder of its own and runs `CHECK` from elsewhere."""
+    sources = _copy_sources(folder / "sources")
+    dist, target, elsewhere = folder / "dist", folder / "target", folder / "elsewhere"
     elsewhere.mkdir()
     pip = [sys.executable, "-m", "pip", "--disable-pip-version-check", "-q"]
     _run([*pip, "wheel", str(sources), "--no-deps", "-w", str(dist)])
@@ -66,7 +69,11 @@ def test_wheel_installs_and_works_without_the_source_tree(tmp_path):
 
     env = dict(os.environ, JAX_PLATFORMS="cpu")
     env["PYTHONPATH"] = os.pathsep.join([str(target), *site.getsitepackages()])
-    out = _run([sys.executable, "-S", "-c", CHECK, str(target)], cwd=elsewhere, env=env)
+    return _run([sys.executable, "-S", "-c", CHECK, str(target)], cwd=elsewhere, env=env)
+
+
+def test_wheel_installs_and_works_without_the_source_tree():
+    out = installed_wheel.result()
     bodies = json.loads(out.stdout.strip().splitlines()[-1])
     assert bodies, "no MJCF asset installed"
     assert all(n > 1 for n in bodies.values()), bodies

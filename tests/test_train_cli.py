@@ -1,7 +1,8 @@
 """The trainer CLI: presets, overrides, help, one-line errors, and tiny end-to-end runs.
 
-The end-to-end test trains 2 + save + resume + 2 updates and 4 uninterrupted updates of flat PPO
-in separate processes and checks the final train states are equal bit for bit.
+The end-to-end test trains 2 + save + resume + 2 updates and 4 uninterrupted updates of the
+default preset (toy HRL4IN, shrunk) in separate processes, a background job
+(`tests/background.py`), and checks the final train states are equal bit for bit.
 """
 
 from __future__ import annotations
@@ -11,7 +12,9 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
+import background
 import jax
 import numpy as np
 import orbax.checkpoint as ocp
@@ -25,18 +28,16 @@ from hrl4in_jax.run.run_folder import RunFolder
 ENV = dict(os.environ, JAX_PLATFORMS="cpu")
 
 
-def cli(*args: str, env=ENV) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "hrl4in_jax.train", *args],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=300,
-    )
+def cli(*args: str, env=ENV) -> subprocess.Popen:
+    return background.spawn([sys.executable, "-m", "hrl4in_jax.train", *args], env=env)
+
+
+def cli_run(*args: str, env=ENV) -> subprocess.CompletedProcess:
+    return background.finish(cli(*args, env=env), 300)
 
 
 def test_help_lists_presets_and_fields():
-    out = cli("--help")
+    out = cli_run("--help")
     assert out.returncode == 0, out.stderr
     for text in (*PRESETS, "--ppo.lr", "--num-seeds", "--network.gru-size", "--resume",
                  "--run-dir", "--checkpoint-every", "[PRESET]"):  # fmt: skip
@@ -44,7 +45,7 @@ def test_help_lists_presets_and_fields():
 
 
 def test_invalid_value_exits_2_with_one_line_naming_the_field():
-    out = cli("--ppo.lr", "-1")
+    out = cli_run("--ppo.lr", "-1")
     assert out.returncode == 2
     assert out.stderr.strip().splitlines() == [
         "error: ppo.lr: expected a finite number > 0, got -1.0"
@@ -126,17 +127,33 @@ def saved_state(run_dir, step):
     return manager.restore(step, args=ocp.args.StandardRestore())
 
 
-def test_tiny_run_then_resume_writes_every_run_file_and_matches_one_run(tmp_path):
-    run_dir = tmp_path / "run"
-    cached = dict(  # the resumed process reuses the first one's compiled chunk
+@background.job
+def tiny_runs(folder: Path) -> tuple[Path, dict[str, subprocess.CompletedProcess]]:
+    """2 updates, then a resume to 4 beside an uninterrupted 4, in their own processes."""
+    cached = dict(  # the later processes reuse the first one's compiled chunk
         ENV,
-        JAX_COMPILATION_CACHE_DIR=str(tmp_path / "xla"),
+        JAX_COMPILATION_CACHE_DIR=str(folder / "xla"),
         JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS="0",
     )
-    first = cli(*TINY, "--run-dir", str(run_dir), "--stop-after-updates", "2", env=cached)
+    run_dir = folder / "run"
+    first = background.finish(
+        cli(*TINY, "--run-dir", str(run_dir), "--stop-after-updates", "2", env=cached), 300
+    )
+    if first.returncode:
+        return folder, dict(first=first)
+    later = dict(
+        second=cli("--resume", str(run_dir), env=cached),
+        whole=cli(*TINY, "--run-dir", str(folder / "whole"), "--no-log-tensorboard", env=cached),
+    )
+    return folder, dict(first=first, **{k: background.finish(p, 300) for k, p in later.items()})
+
+
+def test_tiny_run_then_resume_writes_every_run_file_and_matches_one_run():
+    folder, runs = tiny_runs.result()
+    run_dir = folder / "run"
+    first, second, whole = (runs.get(name) for name in ("first", "second", "whole"))
     assert first.returncode == 0, first.stderr
     assert "stopped after update 2 of 4" in first.stdout
-    second = cli("--resume", str(run_dir), env=cached)
     assert second.returncode == 0, second.stderr
     assert "success rate" in second.stdout.splitlines()[-1]
     summary = json.loads((run_dir / "summary.json").read_text())
@@ -150,9 +167,8 @@ def test_tiny_run_then_resume_writes_every_run_file_and_matches_one_run(tmp_path
     assert sorted(p.name for p in (run_dir / "checkpoints").iterdir()) == ["2", "4"]
     assert list((run_dir / "tb").glob("events.out.tfevents.*"))
     assert RunFolder(run_dir).read_config()[1].total_env_steps == 128
-    whole = cli(*TINY, "--run-dir", str(tmp_path / "whole"), "--no-log-tensorboard", env=cached)
     assert whole.returncode == 0, whole.stderr
-    resumed, uninterrupted = saved_state(run_dir, 4), saved_state(tmp_path / "whole", 4)
+    resumed, uninterrupted = saved_state(run_dir, 4), saved_state(folder / "whole", 4)
     assert jax.tree.structure(resumed) == jax.tree.structure(uninterrupted)
     for a, b in zip(jax.tree.leaves(resumed), jax.tree.leaves(uninterrupted), strict=True):
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))

@@ -3,6 +3,10 @@ jaxlib 0.10's CPU runtime. (The scheduler deadlock's regression is the HRL4IN le
 `tests/learners/test_hrl4in.py`, which runs its program in a fresh process for that reason.)"""
 
 import os
+import subprocess
+from pathlib import Path
+
+import background
 
 from hrl4in_jax import xla_flags
 
@@ -17,9 +21,14 @@ print("finished")
 """
 
 
-def test_four_seed_init_with_dense_256_finishes_on_cpu(fresh_python):
+@background.job
+def four_seed_init(folder: Path) -> subprocess.CompletedProcess:
+    return background.fresh_python(INIT_SCRIPT, timeout_s=240)
+
+
+def test_four_seed_init_with_dense_256_finishes_on_cpu():
     """Batched QRs of the orthogonal init (4 seeds, toy-ppo's Dense 256) used to hang."""
-    run = fresh_python(INIT_SCRIPT, timeout_s=240)
+    run = four_seed_init.result()
     assert "finished" in run.stdout, run.stderr[-2000:]
 
 

@@ -2,7 +2,10 @@
 
 import dataclasses
 import json
+import subprocess
+from pathlib import Path
 
+import background
 import jax
 import numpy as np
 import pytest
@@ -203,8 +206,13 @@ print(json.dumps(np.asarray(success).tolist()))
 """
 
 
+@background.job
+def reduced_task(folder: Path) -> subprocess.CompletedProcess:
+    return background.fresh_python(REDUCED_TASK)
+
+
 @pytest.mark.slow
-def test_hrl4in_solves_a_reduced_toy_task(fresh_python):
+def test_hrl4in_solves_a_reduced_toy_task():
     """Starts 1–2 cells from the target in its room, 8-step limit (terminal, as the authors').
 
     Four seeds vmapped: one seed's final success swings by ±0.1 with float rounding alone. The
@@ -212,7 +220,7 @@ def test_hrl4in_solves_a_reduced_toy_task(fresh_python):
     updating side by side, vmapped over seeds) deadlocks jaxlib 0.10's CPU runtime without
     `xla_flags`' scheduler flag, and a hang fails here at the time limit instead of stalling CI.
     """
-    run = fresh_python(REDUCED_TASK)
+    run = reduced_task.result()
     assert run.returncode == 0, run.stderr[-2000:]
     success = np.array(json.loads(run.stdout.strip().splitlines()[-1]))
     assert success[:, :5].mean() < 0.3

@@ -1,13 +1,15 @@
 """Offscreen rendering of stored door-env states, in a subprocess with an OpenGL backend.
 
-The backend is fixed when mujoco is imported, so each try runs in a fresh interpreter. Skips
-(naming the backends tried) only where neither EGL nor OSMesa is installed.
+The backend is fixed when mujoco is imported, so each try runs in a fresh interpreter (a
+background job, `tests/background.py`). Skips (naming the backends tried) only where neither
+EGL nor OSMesa is installed.
 """
 
 import os
-import subprocess
 import sys
+from pathlib import Path
 
+import background
 import pytest
 
 SCRIPT = """
@@ -25,16 +27,23 @@ print("rendered")
 """
 
 
-def test_renders_frames_offscreen():
+@background.job
+def rendering(folder: Path) -> list[str] | None:
+    """Tries each backend in turn: None once one renders, else what each try said."""
     tried = []
     for backend in ("egl", "osmesa"):
         env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend)
-        run = subprocess.run(
-            [sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True, timeout=120
-        )
+        run = background.run([sys.executable, "-c", SCRIPT], 120, env=env)
         if "rendered" in run.stdout:
-            return
+            return None
         tried.append(f"{backend}: {run.stderr.strip().splitlines()[-1:]}")
+    return tried
+
+
+def test_renders_frames_offscreen():
+    tried = rendering.result()
+    if tried is None:
+        return
     reason = f"no OpenGL backend for offscreen rendering ({'; '.join(tried)})"
     if os.environ.get("CI"):  # .ci/run installs OSMesa, so there it must render
         pytest.fail(reason)

@@ -1,0 +1,133 @@
+"""Checks that only wait on child processes, run in a thread beside the in-process tests.
+
+The suite's time goes to XLA compiles, which mostly keep one of CI's two cores busy; a check
+whose work is in child processes (fresh interpreters, the CLI, `jax.distributed` pairs, pip) can
+use the other. A test module declares such a check with `@job`, and its test reads the outcome
+with `the_check.result()`. When collection ends, `tests/conftest.py` moves the tests that name a
+job to the end of the session and starts their jobs, one at a time in that order; a job that no
+test named when collected runs when its result is read. Child processes are started with
+`spawn`/`run`, so the session's end kills any that are still running.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+from collections.abc import Callable, Iterable
+from concurrent.futures import Future
+from pathlib import Path
+from typing import Any
+
+_lock = threading.Lock()
+_children: set[subprocess.Popen] = set()
+_stopped = threading.Event()
+_root: list[Path] = []  # the session's folder for the jobs' files, made on first use
+
+
+class Job:
+    """A check `fn(folder) -> outcome`, with a folder of its own, that may run before its test."""
+
+    def __init__(self, fn: Callable[[Path], Any]):
+        self.fn = fn
+        self._future: Future | None = None
+
+    def result(self) -> Any:
+        """The check's outcome, or its exception raised again; runs it now if not started."""
+        if self._future is None:
+            self._future = Future()
+            self._run()
+        return self._future.result()
+
+    def _run(self) -> None:
+        if _stopped.is_set() or not self._future.set_running_or_notify_cancel():
+            return
+        try:
+            self._future.set_result(self.fn(Path(tempfile.mkdtemp(dir=_folder()))))
+        except BaseException as e:  # handed to the test that reads the result
+            self._future.set_exception(e)
+
+
+def job(fn: Callable[[Path], Any]) -> Job:
+    """Declares `fn(folder)` a background check."""
+    return Job(fn)
+
+
+def jobs_named_by(test: Callable) -> list[Job]:
+    """The jobs that a test function refers to by a global name."""
+    names = getattr(test, "__code__", None)
+    found = (test.__globals__.get(n) for n in (names.co_names if names else ()))
+    return [j for j in found if isinstance(j, Job)]
+
+
+def start(jobs: Iterable[Job]) -> None:
+    """Runs `jobs` one after another, in a daemon thread."""
+    queue = list({id(j): j for j in jobs if j._future is None}.values())
+    for j in queue:
+        j._future = Future()
+    if queue:
+        threading.Thread(target=lambda: [j._run() for j in queue], daemon=True).start()
+
+
+def stop() -> None:
+    """Starts no further job or child, kills the running children, removes the jobs' files."""
+    with _lock:
+        _stopped.set()
+        children = list(_children)
+    for process in children:
+        process.kill()
+        process.wait()
+    for folder in _root:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def _folder() -> Path:
+    with _lock:
+        if not _root:
+            _root.append(Path(tempfile.mkdtemp(prefix="hrl4in-test-jobs-")))
+        return _root[0]
+
+
+def spawn(args: list[str], **kwargs) -> subprocess.Popen:
+    """Starts a child process with text pipes; the session's end kills it if still running."""
+    with _lock:
+        if _stopped.is_set():
+            raise RuntimeError("the test session has ended")
+        process = subprocess.Popen(
+            args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs
+        )
+        _children.add(process)
+    return process
+
+
+def finish(process: subprocess.Popen, timeout_s: float) -> subprocess.CompletedProcess:
+    """Waits for a spawned process and its output; kills it and raises after `timeout_s`."""
+    try:
+        out, err = process.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.communicate()
+        raise
+    finally:
+        with _lock:
+            _children.discard(process)
+    return subprocess.CompletedProcess(process.args, process.returncode, out, err)
+
+
+def run(args: list[str], timeout_s: float = 300, **kwargs) -> subprocess.CompletedProcess:
+    """`spawn`, then `finish`."""
+    return finish(spawn(args, **kwargs), timeout_s)
+
+
+def package_flags_env() -> dict[str, str]:
+    """This environment on the CPU, without XLA flags: a child gets only those the package sets."""
+    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+    return dict(env, JAX_PLATFORMS="cpu")
+
+
+def fresh_python(script: str, timeout_s: float = 300) -> subprocess.CompletedProcess:
+    """Runs a script in a new CPU process whose only XLA flags are those the package sets."""
+    return run([sys.executable, "-c", script], timeout_s, env=package_flags_env())
