@@ -20,7 +20,7 @@ def pytest_collection_modifyitems(session, config, items):
     """The tests that read a background job go last, so the others run beside the jobs."""
     jobs = {id(item): background.jobs_named_by(getattr(item, "function", None)) for item in items}
     items[:] = sorted(items, key=lambda item: bool(jobs[id(item)]))  # stable: order kept
-    if not config.option.collectonly:
+    if not config.option.collectonly and not hasattr(config, "workerinput"):  # xdist: on read
         background.start(j for item in items for j in jobs[id(item)])
 
 
