@@ -58,8 +58,8 @@ def job(fn: Callable[[Path], Any]) -> Job:
 
 def jobs_named_by(test: Callable) -> list[Job]:
     """The jobs that a test function refers to by a global name."""
-    names = getattr(test, "__code__", None)
-    found = (test.__globals__.get(n) for n in (names.co_names if names else ()))
+    code = getattr(test, "__code__", None)
+    found = (test.__globals__.get(name) for name in (code.co_names if code else ()))
     return [j for j in found if isinstance(j, Job)]
 
 
