@@ -58,6 +58,12 @@ def test_minibatches_must_divide_envs(capsys):
     assert err == "error: ppo.num_minibatches: expected a divisor of num_envs=12, got 8"
 
 
+def test_a_bad_env_count_is_named_before_what_depends_on_it(capsys):
+    assert train.main(["--num-envs", "-3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "error: num_envs: expected a positive integer, got -3"
+
+
 USAGE_ERRORS = {
     "preset": (["toy-nope"], f"preset: expected one of {', '.join(PRESETS)}, got 'toy-nope'"),
     "field": (["--ppo.bogus", "1"], "Unrecognized options: --ppo.bogus, 1"),

@@ -162,6 +162,8 @@ class TrainConfig:
     def validate(self) -> TrainConfig:
         """Raises ValueError naming the first invalid field; returns self when all is well."""
         _check_choice("algo", self.algo, ALGOS)
+        for name in ("num_envs", "num_steps", "num_seeds", "chunk_updates"):
+            _check_positive_int(name, getattr(self, name))
         _check_choice("env.name", self.env.name, ENV_NAMES)
         _check_positive_int("env.max_steps", self.env.max_steps)
         if not isinstance(self.env.start_radius, int) or self.env.start_radius < 0:
@@ -184,8 +186,6 @@ class TrainConfig:
         validate_ppo("ppo", self.ppo, self.num_envs)
         if self.algo == "hrl4in":
             self.hrl.validate(self.num_envs)
-        for name in ("num_envs", "num_steps", "num_seeds", "chunk_updates"):
-            _check_positive_int(name, getattr(self, name))
         if self.seed < 0:
             raise ValueError(f"seed: expected a non-negative integer, got {self.seed}")
         if self.num_updates < 1:
