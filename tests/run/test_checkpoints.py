@@ -84,3 +84,24 @@ def test_a_checkpoint_of_another_shape_is_a_one_line_error(tmp_path):
     with pytest.raises(CheckpointError, match="cannot be restored") as e:
         ckpt.restore(wider)
     assert "\n" not in str(e.value)
+
+
+def test_a_failed_read_is_reported_by_the_cause_that_names_the_array(tmp_path, monkeypatch):
+    """orbax wraps a damaged chunk's read error in one that names only the array's indices."""
+    ckpt = Checkpoints(tmp_path / "ckpt", keep=1)
+    ckpt.save(1, state(1.0), 0.0, 0.0)
+    ckpt.wait()
+    read_error = ValueError('DATA_LOSS: Error reading "params.w/0.0" in OCDBT database: bad frame')
+
+    def damaged_read(*args, **kwargs):
+        raise Exception("Encountered error while reading array index: (slice(0, 2, 1),)") from (
+            read_error
+        )
+
+    monkeypatch.setattr(ckpt._manager, "restore", damaged_read)
+    with pytest.raises(CheckpointError) as e:
+        ckpt.restore(ABSTRACT)
+    assert str(e.value) == (
+        f"checkpoint: step 1 in {tmp_path / 'ckpt'} cannot be restored (ValueError: DATA_LOSS: "
+        'Error reading "params.w/0.0" in OCDBT database: bad frame); saved steps are [1]'
+    )

@@ -97,7 +97,11 @@ class Checkpoints:
         self._manager.close()
 
 
-def _reason(e: Exception) -> str:
+def _reason(e: BaseException) -> str:
+    """The first line of the innermost explicit cause: orbax wraps a failed read of a damaged
+    file in an exception that names only array indices, its cause names the array and file."""
+    while e.__cause__ is not None:
+        e = e.__cause__
     first_line = (str(e).strip().splitlines() or [""])[0][:200]
     return f"{type(e).__name__}: {first_line}"
 
