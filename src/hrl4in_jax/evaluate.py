@@ -22,6 +22,7 @@ import tyro
 from hrl4in_jax.eval.batch import evaluate_run
 from hrl4in_jax.eval.run_loading import LoadedRun, load_run
 from hrl4in_jax.run.cli_parse import parse_cli
+from hrl4in_jax.run.restore_echoes import drop_failed_restore_echoes
 
 
 @dataclasses.dataclass(frozen=True)
@@ -132,4 +133,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
+    drop_failed_restore_echoes()
     sys.exit(main())

@@ -28,6 +28,7 @@ from hrl4in_jax.run import distributed, runner
 from hrl4in_jax.run.checkpoints import CheckpointError
 from hrl4in_jax.run.cli_parse import parse_cli
 from hrl4in_jax.run.placement import make_placement
+from hrl4in_jax.run.restore_echoes import drop_failed_restore_echoes
 from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder, check_resumable
 
@@ -165,4 +166,5 @@ def report(summary: dict) -> str:
 
 
 if __name__ == "__main__":
+    drop_failed_restore_echoes()
     sys.exit(main())
