@@ -111,14 +111,8 @@ def test_only_the_echoes_of_reads_are_dropped(monkeypatch):
     unfinished_read.close()
     other_coroutine.close()
 
-    read_error = asyncio.run(_failed(_read_array_index_and_device_put(ValueError("Error reading"))))
+    read_error = _raised(
+        ValueError("Error reading"), lambda e: asyncio.run(_read_array_index_and_device_put(e))
+    )
     assert not logger.filter(_lost(read_error))
     assert logger.filter(_lost(_raised(ValueError("Error reading"), somewhere_else)))
-
-
-async def _failed(coroutine) -> BaseException:
-    try:
-        await coroutine
-    except BaseException as e:
-        return e
-    raise AssertionError("the coroutine did not raise")

@@ -36,8 +36,7 @@ def _is_echo(unraisable) -> bool:
     value = unraisable.exc_value
     if not (isinstance(value, RuntimeError) and str(value) == "Event loop is closed"):
         return False
-    frames = traceback.extract_tb(unraisable.exc_traceback)
-    return any(frame.name == "call_soon_threadsafe" for frame in frames)
+    return _passes_through(unraisable.exc_traceback, "call_soon_threadsafe")
 
 
 def _dropping_echoes(hook):
@@ -52,9 +51,9 @@ def _not_a_lost_read(record: logging.LogRecord) -> bool:
     """False for asyncio's "... exception was never retrieved" of an exception raised in a read."""
     lost = record.getMessage().split("\n", 1)[0].endswith("exception was never retrieved")
     error = record.exc_info[1] if record.exc_info else None
-    return not (lost and error is not None and _raised_in_a_read(error))
+    return not (lost and error is not None and _passes_through(error.__traceback__, READ_COROUTINE))
 
 
-def _raised_in_a_read(error: BaseException) -> bool:
-    frames = traceback.extract_tb(error.__traceback__)
-    return any(frame.name == READ_COROUTINE for frame in frames)
+def _passes_through(tb, function: str) -> bool:
+    """Whether traceback `tb` has a frame of a function of that name."""
+    return any(frame.name == function for frame in traceback.extract_tb(tb))
