@@ -78,5 +78,18 @@ DEFAULT_DEPTH_RESOLUTION = 16
 # HRL4IN interface (spec hrl4in.md, door_env.md).
 SUBGOAL_TOLERANCE_M = 0.05
 OPTION_LENGTH = 50
-SUBGOAL_INIT_STD_M = (0.8, 0.8, 0.1)
+# The authors' door (Gibson) script, run_train_gibson.sh; the paper's table says init 0.8, 0.8, 0.1.
+SUBGOAL_INIT_STD_M = (0.6, 0.6, 0.1)
 SUBGOAL_MIN_STD_M = (0.05, 0.05, 0.05)
+# Arm geometry bounding what the end effector reaches (door_robot.xml: shoulder to the ee site).
+SHOULDER_HEIGHT_M = 0.75
+ARM_REACH_M = 0.92
+# The HL's relative subgoal mean lies in ±this: one option's reach, 5 m of base travel
+# (50 x 0.1 s x 1 m/s) + the arm's 0.92 m in xy, the ee's 0-1.67 m height span in z. The authors'
+# ±2 over a sensor normalised by (3, 3, 0.65) m (train_hrl_gibson.py, iGibson's
+# jr_interactive_nav.yaml) is ±6 m xy, ±1.3 m z: their arena's half-width x 2 and the ee's span.
+SUBGOAL_HALF_RANGE_M = (
+    OPTION_LENGTH * CONTROL_DT_S * BASE_MAX_SPEED_M_S + ARM_REACH_M,
+    OPTION_LENGTH * CONTROL_DT_S * BASE_MAX_SPEED_M_S + ARM_REACH_M,
+    SHOULDER_HEIGHT_M + ARM_REACH_M,
+)

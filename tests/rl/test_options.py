@@ -1,12 +1,14 @@
 """Option bookkeeping and intrinsic rewards on hand-built toy cases."""
 
+import dataclasses
+
 import jax.numpy as jnp
 import numpy as np
 
 from hrl4in_jax.envs.toy import ToyEnv, make_state
 from hrl4in_jax.envs.toy import subgoals as toy
 from hrl4in_jax.rl import options as opts
-from hrl4in_jax.rl.intrinsic import intrinsic_reward
+from hrl4in_jax.rl.intrinsic import intrinsic_reward, masked_distance
 
 SPACE = toy.SUBGOAL_SPACE
 ENV = ToyEnv()
@@ -79,6 +81,20 @@ def test_paper_intrinsic_reward_is_scaled_decrease_of_masked_l2():
     arm = jnp.asarray(toy.SUBGOAL_MASKS[toy.ARM_ONLY])
     r = intrinsic_reward(SPACE, "paper", goal, _x(5, 3, 0, 2), _x(5, 4, 0, 2), arm, 30.0)
     np.testing.assert_allclose(r, 0.0, atol=1e-6)
+
+
+def test_paper_intrinsic_reward_is_in_the_spaces_distance_units():
+    """`distance_scale` multiplies D; the toy's 1.0 leaves the reward bitwise unchanged."""
+    mask = jnp.asarray(toy.SUBGOAL_MASKS[toy.BASE_AND_ARM])
+    goal, x, x_next = jnp.asarray(_x(5, 4, 0, door=5)), _x(3, 1, 2, 1), _x(4, 2, 0, 3)
+    unscaled = 30.0 * (
+        masked_distance(SPACE, goal, x, mask) - masked_distance(SPACE, goal, x_next, mask)
+    )
+    r = intrinsic_reward(SPACE, "paper", goal, x, x_next, mask, 30.0)
+    np.testing.assert_array_equal(np.asarray(r), np.asarray(unscaled))
+    scaled = dataclasses.replace(SPACE, distance_scale=4.5)
+    r = intrinsic_reward(scaled, "paper", goal, x, x_next, mask, 30.0)
+    np.testing.assert_allclose(r, 4.5 * unscaled, rtol=1e-6)
 
 
 def test_original_intrinsic_reward_pays_turns_and_door_steps():

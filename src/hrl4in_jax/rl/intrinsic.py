@@ -1,6 +1,8 @@
 """The LL's intrinsic reward for approaching the option's subgoal, in two forms.
 
-`paper`: r = scale·(D_t − D_{t+1}) with D the masked L2 distance to x* (normalised units).
+`paper`: r = scale·(D_t − D_{t+1}) with D the masked L2 distance to x* times the env's
+`distance_scale`, so D is in the units the paper states the reward in (the door env: metres; the
+toy: its normalised units, scale 1).
 `original`: r = φ_t − φ_{t+1} with the env's own potential φ (the authors' toy L1 + heading).
 """
 
@@ -17,7 +19,7 @@ FORMS = ("paper", "original")
 def masked_distance(
     space: SubgoalSpace, subgoal_abs: jax.Array, x: jax.Array, mask: jax.Array
 ) -> jax.Array:
-    """‖m ⊙ (x* − x)‖₂ with the env's wrapped difference."""
+    """‖m ⊙ (x* − x)‖₂ with the env's wrapped difference, in the env's normalised units."""
     return jnp.linalg.norm(space.difference(subgoal_abs, x) * mask, axis=-1)
 
 
@@ -32,8 +34,8 @@ def intrinsic_reward(
 ) -> jax.Array:
     """The reward for the LL step from `x` to `x_next` towards `subgoal_abs`."""
     if form == "paper":
-        before = masked_distance(space, subgoal_abs, x, mask)
-        after = masked_distance(space, subgoal_abs, x_next, mask)
+        before = space.distance_scale * masked_distance(space, subgoal_abs, x, mask)
+        after = space.distance_scale * masked_distance(space, subgoal_abs, x_next, mask)
         return scale * (before - after)
     if form == "original":
         if space.potential is None:
