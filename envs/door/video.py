@@ -1,5 +1,8 @@
 """Offscreen video of a stored door-env rollout: `mujoco.Renderer` frames written to MP4.
 
+Frames can show the current option's subgoal as a sphere coloured by its selector (the colours of
+`figures`); `render_episode` does so for an episode of the evaluation records (`eval.episodes`).
+
 Rendering needs an OpenGL backend chosen before mujoco is imported: `MUJOCO_GL=egl` (GPU or
 Mesa EGL) or `MUJOCO_GL=osmesa` (CPU; Debian package libosmesa6). MP4 encoding needs an ffmpeg
 binary, from PATH or from the imageio-ffmpeg wheel.
@@ -11,13 +14,17 @@ from __future__ import annotations
 
 import argparse
 import shutil
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import mujoco
 import numpy as np
+from matplotlib.colors import to_rgba
+
+from hrl4in_jax.envs.door import figures
 
 FPS = 10  # one frame per env step (0.1 s)
+MARKER_RADIUS_M = 0.06
 
 
 def rollout_qpos(env, expert, yaw: float, max_steps: int = 400, seed: int = 0) -> np.ndarray:
@@ -38,22 +45,66 @@ def rollout_qpos(env, expert, yaw: float, max_steps: int = 400, seed: int = 0) -
     return np.stack(qpos)
 
 
+def _add_marker(scene: mujoco.MjvScene, pos_m: np.ndarray, rgba, radius_m: float) -> None:
+    """Appends a sphere to a scene filled by `update_scene` (drawn, not simulated)."""
+    mujoco.mjv_initGeom(
+        scene.geoms[scene.ngeom],
+        mujoco.mjtGeom.mjGEOM_SPHERE,
+        np.array([radius_m, 0.0, 0.0]),
+        np.asarray(pos_m, np.float64),
+        np.eye(3).ravel(),
+        np.asarray(rgba, np.float32),
+    )
+    scene.ngeom += 1
+
+
 def render_frames(
-    model: mujoco.MjModel, qpos: np.ndarray, width: int = 480, height: int = 360
+    model: mujoco.MjModel,
+    qpos: np.ndarray,
+    width: int = 480,
+    height: int = 360,
+    subgoals: np.ndarray | None = None,
+    selectors: np.ndarray | None = None,
+    marker_radius_m: float = MARKER_RADIUS_M,
 ) -> list[np.ndarray]:
-    """RGB frames `[H, W, 3]` of each stored state, seen from above the start room."""
+    """RGB frames `[H, W, 3]` of each stored state, seen from above the start room.
+
+    With `subgoals` `[T, 3]` (world frame, metres) and `selectors` `[T]`, frame t < T also shows
+    the subgoal the agent pursues from state t, coloured by its selector (none where it is -1).
+    """
     data = mujoco.MjData(model)
     camera = mujoco.MjvCamera()
     camera.lookat[:] = (-0.8, 0.0, 0.3)
     camera.distance, camera.azimuth, camera.elevation = 6.0, 30.0, -55.0
+    marked = 0 if subgoals is None else len(subgoals)
     frames = []
     with mujoco.Renderer(model, height, width) as renderer:
-        for q in qpos:
+        for t, q in enumerate(qpos):
             data.qpos[:] = q
             mujoco.mj_forward(model, data)
             renderer.update_scene(data, camera)
+            if t < marked and selectors[t] >= 0:
+                color = to_rgba(figures.SELECTOR_COLORS[int(selectors[t])])
+                _add_marker(renderer.scene, subgoals[t], color, marker_radius_m)
             frames.append(renderer.render().copy())
     return frames
+
+
+def episode_frames(
+    records: Mapping[str, np.ndarray],
+    episode: int,
+    model: mujoco.MjModel | None = None,
+    width: int = 480,
+    height: int = 360,
+    marker_radius_m: float = MARKER_RADIUS_M,
+) -> list[np.ndarray]:
+    """The frames of one episode of evaluation records (`traj/qpos`, `traj/subgoal`,
+    `traj/selector`, `length`), each with its option's subgoal (see `render_frames`)."""
+    ep = figures.episode_trajectory(records, episode)
+    model = figures.world_model() if model is None else model
+    return render_frames(
+        model, ep["qpos"], width, height, ep["subgoal_m"], ep["selector"], marker_radius_m
+    )
 
 
 def ffmpeg_path() -> str:
@@ -76,6 +127,19 @@ def write_mp4(frames: Sequence[np.ndarray], path: str | Path, fps: int = FPS) ->
     path = Path(path)
     mediapy.write_video(path, np.stack(frames), fps=fps)
     return path
+
+
+def render_episode(
+    records: Mapping[str, np.ndarray],
+    episode: int,
+    path: str | Path,
+    model: mujoco.MjModel | None = None,
+    width: int = 480,
+    height: int = 360,
+    fps: int = FPS,
+) -> Path:
+    """One episode of evaluation records as an MP4 with its subgoals (`episode_frames`)."""
+    return write_mp4(episode_frames(records, episode, model, width, height), path, fps)
 
 
 def main(argv: Sequence[str] | None = None) -> None:
