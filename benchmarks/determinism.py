@@ -21,9 +21,9 @@ import time
 import jax
 import numpy as np
 
+from hrl4in_jax.learners.registry import make_learner
 from hrl4in_jax.presets import PRESETS
 from hrl4in_jax.run.runner import SeedChunks
-from hrl4in_jax.train import make_learner
 
 
 def digest(tree) -> str:

@@ -24,8 +24,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from hrl4in_jax.learners import hrl4in
+from hrl4in_jax.learners.registry import make_learner
 from hrl4in_jax.rl.hrl_rollout import collect_hrl
-from hrl4in_jax.train import make_learner
 
 # the configs that `train_throughput.py` measures (a sibling script, not a module)
 bench_config = runpy.run_path(str(Path(__file__).with_name("train_throughput.py")))["bench_config"]

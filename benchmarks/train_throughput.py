@@ -35,12 +35,12 @@ from hrl4in_jax.config import EnvConfig, NetworkConfig, PPOConfig, TrainConfig
 from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.api import run_updates
 from hrl4in_jax.learners.env_factory import make_env, make_network
+from hrl4in_jax.learners.registry import make_learner
 from hrl4in_jax.presets import PRESETS
 from hrl4in_jax.rl import options
 from hrl4in_jax.rl.hrl_rollout import ll_observation
 from hrl4in_jax.run.placement import make_placement
 from hrl4in_jax.run.runner import SeedChunks
-from hrl4in_jax.train import make_learner
 
 
 def forward_flops_per_env(model, obs: dict) -> float:
@@ -62,7 +62,7 @@ def flops_per_env_step(config: TrainConfig) -> float:
         return forward * (1 + bootstrap + update)
     setup = hrl4in.make_setup(config)
     space = setup.space
-    extra = options.ll_inputs(space, options.no_options(1, space.dim), space.achieved(obs))
+    extra = options.ll_inputs(space, options.no_options(1, space.dim), obs)
     hl = forward_flops_per_env(setup.hl_model, obs)
     ll = forward_flops_per_env(setup.ll_model, ll_observation(obs, extra))
     return hl * (1 + bootstrap + 3 * config.hrl.hl.update_epochs) + ll * (1 + update)

@@ -168,26 +168,39 @@ class Wrapper(Env):
 
 
 @dataclasses.dataclass(frozen=True)
+class HRLDefaults:
+    """An env's own defaults for a two-level learner, used where the config leaves them unset."""
+
+    option_len: int  # T: the most LL steps an option lasts
+    subgoal_init_std: tuple[float, ...]  # the HL subgoal Gaussian's initial std, per dim
+    subgoal_min_std: tuple[float, ...]  # its std floor, per dim
+
+
+@dataclasses.dataclass(frozen=True)
 class SubgoalSpace:
     """An env's side of a two-level learner: where subgoals live and what the selector masks.
 
     Points are arrays `[..., dim]` in the env's normalised units. Selector value e picks
     `action_masks[e]` (which command components pass) and `subgoal_masks[e]` (which subgoal
     components count). `potential` is the env's own LL potential (the authors' form), if any.
+    `distance_scale` converts a subgoal-space distance into the units the `paper` intrinsic
+    reward is stated in (the door env: metres per normalised unit; the toy: 1).
     """
 
     dim: int
-    half_range: float  # the HL's relative subgoal mean lies in [-half_range, half_range]
+    half_range: float | tuple[float, ...]  # the HL's relative subgoal mean lies in ±half_range
     selector_names: tuple[str, ...]
     action_masks: np.ndarray  # [E, action components]
     subgoal_masks: np.ndarray  # [E, dim]
     energy: np.ndarray  # [E] the paper's symbolic energy per step under each selector
     achieved: Callable[[dict[str, jax.Array]], jax.Array]  # obs -> x
     difference: Callable[[jax.Array, jax.Array], jax.Array]  # (x*, x) -> x* − x, wrapped
-    relative: Callable[[jax.Array, jax.Array], jax.Array]  # (x*, x) -> the LL's view of x* − x
+    relative: Callable[[jax.Array, dict[str, jax.Array]], jax.Array]  # (x*, obs) -> LL's view
     reached: Callable[[jax.Array, jax.Array, jax.Array], jax.Array]  # (x*, x, mask) -> bool
     mask_action: Callable[[jax.Array, jax.Array], jax.Array]  # (action, action mask) -> action
+    defaults: HRLDefaults
     potential: Callable[[jax.Array, jax.Array, jax.Array], jax.Array] | None = None
+    distance_scale: float = 1.0
 
     @property
     def num_selectors(self) -> int:

@@ -33,11 +33,10 @@ from matplotlib_inline.backend_inline import set_matplotlib_formats
 
 from hrl4in_jax import plots, train
 from hrl4in_jax.eval import (
+    evaluate_all_starts,
     evaluate_run,
-    evaluate_toy_all_starts,
     evaluation_env,
     load_run,
-    selector_usage_by_cell,
     selectors,
     take_seed,
 )
@@ -66,7 +65,7 @@ if RUN_DIR is None:
     args = ["toy-hrl4in", "--run-dir", RUN_DIR, "--progress", "off", "--no-log-tensorboard"]
     args += ["--network.hidden-size", "16", "--network.gru-size", "16", "--num-seeds", "2"]
     args += [
-        "--env.max-steps",
+        "--env.toy.max-steps",
         "32",
         "--num-envs",
         "32",
@@ -106,16 +105,17 @@ display(plots.learning_curves({run.preset: run.path}))
 
 # %%
 if run.config.env.name == "toy":
+    toy_figures = plots.env_figures("toy")
     best = int(np.argmax([s["success_rate"] for s in summaries]))
     one_seed = take_seed(run.train_state, best)
-    toy_records, toy_summary = evaluate_toy_all_starts(run.config, one_seed, GREEDY)
+    toy_records, toy_summary = evaluate_all_starts(run.config, one_seed, GREEDY)
     names, _ = selectors(evaluation_env(run.config))
-    usage = selector_usage_by_cell(toy_records)
-    display(plots.selector_heatmap(usage, names, title=f"seed {best}"))
+    usage = toy_figures.selector_usage_by_cell(toy_records)
+    display(toy_figures.selector_heatmap(usage, names, title=f"seed {best}"))
     success = toy_records["success"]
     lengths = np.where(success, toy_records["length"], np.iinfo(np.int32).max)
     episode = int(np.argmin(lengths)) if success.any() else 0
-    display(plots.toy_trajectory_phases(toy_records, episode, names))
+    display(toy_figures.toy_trajectory_phases(toy_records, episode, names))
 
 # %% [markdown]
 # ## Door env: where the selector is used

@@ -27,10 +27,11 @@ import tyro
 
 from hrl4in_jax import plots
 from hrl4in_jax import train as trainer
+from hrl4in_jax.envs.toy import figures as toy_figures
 from hrl4in_jax.envs.toy.subgoals import SELECTOR_NAMES
 from hrl4in_jax.eval.batch import evaluate_run
 from hrl4in_jax.eval.run_loading import load_run
-from hrl4in_jax.eval.summary import seed_records, selector_usage_by_cell
+from hrl4in_jax.eval.summary import seed_records
 
 RESULTS = Path(__file__).resolve().parent / "results" / "toy"
 FOLDERS = {"HRL4IN": "hrl4in", "flat PPO": "ppo"}  # run folder per method
@@ -118,13 +119,17 @@ def figures(args: Args, groups: dict[str, dict], out: Path) -> None:
     hrl = groups["HRL4IN"]
     best = best_seed(hrl["stochastic"])
     records = seed_records(hrl["records"], best)
-    usage = selector_usage_by_cell(records)
+    usage = toy_figures.selector_usage_by_cell(records)
     title = f"HRL4IN seed {best}: P(selector) by cell over all 5184 starts"
-    plots.selector_heatmap(usage, SELECTOR_NAMES, path=out / "embodiment_heatmap.png", title=title)
+    toy_figures.selector_heatmap(
+        usage, SELECTOR_NAMES, path=out / "embodiment_heatmap.png", title=title
+    )
     solved = np.flatnonzero(records["success"])
     if solved.size:
         episode = int(solved[0])
-        plots.toy_trajectory_phases(records, episode, SELECTOR_NAMES, path=out / "trajectory.png")
+        toy_figures.toy_trajectory_phases(
+            records, episode, SELECTOR_NAMES, path=out / "trajectory.png"
+        )
 
 
 def table(args: Args, groups: dict[str, dict]) -> tuple[str, dict]:

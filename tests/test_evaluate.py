@@ -9,21 +9,22 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from toy_solver_policy import solver_policy
 
 from hrl4in_jax import evaluate as cli
 from hrl4in_jax.config import EnvConfig, HRLConfig, NetworkConfig, PPOConfig, TrainConfig
 from hrl4in_jax.envs.toy import ToyEnv, make_state
+from hrl4in_jax.envs.toy.config import ToyConfig
+from hrl4in_jax.envs.toy.figures import selector_usage_by_cell
 from hrl4in_jax.envs.toy.solver import optimal_steps_per_start
 from hrl4in_jax.envs.toy.subgoals import ACTION_MASKS, ENERGY_PER_PART, SELECTOR_NAMES
 from hrl4in_jax.eval import (
     EvalPolicy,
     RunFolderError,
+    evaluate_all_starts,
     evaluate_policy,
-    evaluate_toy_all_starts,
     load_run,
     run_episodes,
-    selector_usage_by_cell,
-    solver_policy,
     summarize,
     take_seed,
     wilson_interval,
@@ -40,7 +41,7 @@ NUM_STARTS = 5184
 
 def test_bfs_optimal_policy_solves_every_start_at_ratio_one():
     records = evaluate_policy(
-        ToyEnv(), solver_policy(), (), key=jax.random.PRNGKey(0), episodes=None
+        ToyEnv(), solver_policy(), (), key=jax.random.PRNGKey(0), episodes=None, env_name="toy"
     )
     optimal = optimal_steps_per_start()
     assert records["success"].shape == (NUM_STARTS,)
@@ -173,7 +174,7 @@ def test_summary_conventions():
 
 CONFIG = TrainConfig(
     algo="hrl4in",
-    env=EnvConfig(max_steps=20),
+    env=EnvConfig(toy=ToyConfig(max_steps=20)),
     network=NetworkConfig(hidden_size=16, gru_size=16),
     ppo=PPOConfig(num_minibatches=2),
     hrl=HRLConfig(hl=PPOConfig(num_minibatches=2)),
@@ -202,9 +203,9 @@ def loaded(run_dir):
 
 
 def test_greedy_evaluation_of_all_starts_is_deterministic(loaded):
-    """`evaluate_toy_all_starts` of one seed: whatever the key, the same greedy episodes."""
+    """`evaluate_all_starts` of one seed: whatever the key, the same greedy episodes."""
     one_seed = take_seed(loaded.train_state, 0)
-    evaluate = lambda k: evaluate_toy_all_starts(
+    evaluate = lambda k: evaluate_all_starts(
         loaded.config, one_seed, greedy=True, key=jax.random.PRNGKey(k)
     )
     (a, summary), (b, _) = evaluate(0), evaluate(1)
@@ -215,8 +216,8 @@ def test_greedy_evaluation_of_all_starts_is_deterministic(loaded):
     assert summary["episodes"] == NUM_STARTS and "length_ratio" in summary
     assert selector_usage_by_cell(a).shape == (3, 11, 11)
     door = dataclasses.replace(loaded.config, env=EnvConfig(name="door"))
-    with pytest.raises(ValueError, match="env.name"):
-        evaluate_toy_all_starts(door, one_seed, greedy=True)
+    with pytest.raises(ValueError, match="episodes: this env has no fixed set of starts"):
+        evaluate_all_starts(door, one_seed, greedy=True)
 
 
 def test_all_seeds_at_once_equal_one_seed_at_a_time(loaded):

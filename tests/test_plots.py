@@ -6,12 +6,14 @@ import jax
 import numpy as np
 import pytest
 from scipy import stats
+from toy_solver_policy import solver_policy
 
 from hrl4in_jax import plots
 from hrl4in_jax.envs.toy import ToyEnv, make_state
+from hrl4in_jax.envs.toy import entry as toy_entry
+from hrl4in_jax.envs.toy import figures as toy_figures
 from hrl4in_jax.envs.toy.subgoals import ENERGY_PER_PART, SELECTOR_NAMES
-from hrl4in_jax.eval import run_episodes, selector_usage_by_cell, solver_policy
-from hrl4in_jax.eval.batch import POSES
+from hrl4in_jax.eval import run_episodes
 
 PNG = b"\x89PNG"
 
@@ -34,7 +36,7 @@ def solver_records():
         jax.random.PRNGKey(1),
         max_steps=env.max_steps,
         energy_per_selector=ENERGY_PER_PART,
-        pose=POSES["toy"],
+        pose=lambda s: toy_entry.pose(env, s),
     )
     return jax.device_get(jax.jit(run)(first))
 
@@ -69,9 +71,9 @@ def test_learning_curves_compare_runs(tmp_path):
 
 
 def test_selector_heatmap(solver_records, tmp_path):
-    usage = selector_usage_by_cell(solver_records)
+    usage = toy_figures.selector_usage_by_cell(solver_records)
     path = tmp_path / "heat.png"
-    fig = plots.selector_heatmap(usage, SELECTOR_NAMES, path=path, title="solver")
+    fig = toy_figures.selector_heatmap(usage, SELECTOR_NAMES, path=path, title="solver")
     assert path.read_bytes()[:4] == PNG
     assert "usage" in _gids(fig) and len(fig.axes) == 4  # three panels and the colour bar
     visited = ~np.isnan(usage[2])
@@ -80,19 +82,21 @@ def test_selector_heatmap(solver_records, tmp_path):
 
 def test_toy_trajectory_and_phases(solver_records, tmp_path):
     path = tmp_path / "traj.png"
-    fig = plots.toy_trajectory(solver_records, 0, path=path)
+    fig = toy_figures.toy_trajectory(solver_records, 0, path=path)
     assert path.read_bytes()[:4] == PNG
     assert {"trajectory", "agent", "goal", "door"} <= _gids(fig)
     length = int(solver_records["length"][0])
     assert len(fig.axes[0].lines[0].get_xdata()) == length + 1
-    fig = plots.toy_trajectory_phases(solver_records, 1, SELECTOR_NAMES, path=tmp_path / "p.png")
+    fig = toy_figures.toy_trajectory_phases(
+        solver_records, 1, SELECTOR_NAMES, path=tmp_path / "p.png"
+    )
     assert len(fig.axes) == 1  # one selector all along: one phase
 
 
 def test_selector_phases_split_where_the_selector_changes():
     selector = np.array([0, 0, 2, 2, 2, 0, 1, 0])
-    assert plots.selector_phases(selector, 3) == [(0, 2), (2, 5), (5, 8)]
-    assert plots.selector_phases(selector, 10) == [(0, 2), (2, 5), (5, 6), (6, 7), (7, 8)]
+    assert toy_figures.selector_phases(selector, 3) == [(0, 2), (2, 5), (5, 8)]
+    assert toy_figures.selector_phases(selector, 10) == [(0, 2), (2, 5), (5, 6), (6, 7), (7, 8)]
 
 
 def test_selector_scatter(tmp_path):

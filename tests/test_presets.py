@@ -46,7 +46,7 @@ def test_small_hrl4in_presets_discount_the_hl_per_env_step(name):
     # With the potential shaping and γ ≈ 1 once per option the HL's value hardly depends on the
     # path length; these presets learn short paths only with γ^k per option of k steps.
     config = PRESETS[name].config
-    assert config.env.shaped_reward and config.env.timeout_terminal
+    assert config.env.toy.shaped_reward and config.env.timeout_terminal
     assert (config.hrl.hl_return, config.hrl.hl.gamma, config.hrl.hl.lr) == ("smdp", 0.99, 3e-4)
 
 

@@ -10,7 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from hrl4in_jax.envs.core import SubgoalSpace
+from hrl4in_jax.envs.core import HRLDefaults, SubgoalSpace
 from hrl4in_jax.envs.toy import layout
 
 BASE_ONLY, ARM_ONLY, BASE_AND_ARM = 0, 1, 2
@@ -101,8 +101,13 @@ SUBGOAL_SPACE = SubgoalSpace(
     energy=ENERGY_PER_PART,
     achieved=achieved,
     difference=difference,
-    relative=relative,
+    relative=lambda subgoal_abs, obs: relative(subgoal_abs, achieved(obs)),
     reached=reached,
     mask_action=mask_action,
+    defaults=HRLDefaults(
+        option_len=4,
+        subgoal_init_std=(0.1, 0.1, 0.25, 0.25),
+        subgoal_min_std=(0.1, 0.1, 0.25, 0.25),
+    ),
     potential=original_potential,
 )

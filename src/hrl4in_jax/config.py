@@ -7,27 +7,40 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Literal
+from typing import Any, Literal
 
-ENV_NAMES = ("toy", "door")
+from hrl4in_jax.envs.config_checks import check_positive_int as _check_positive_int
+from hrl4in_jax.envs.core import HRLDefaults
+from hrl4in_jax.envs.door.config import DoorConfig
+from hrl4in_jax.envs.registry import ENV_NAMES
+from hrl4in_jax.envs.toy.config import ToyConfig
+
 ALGOS = ("ppo", "hrl4in")
 
 
 @dataclasses.dataclass(frozen=True)
 class EnvConfig:
-    """Which environment, and its options."""
+    """Which environment, and its options: each env's typed config is its own section."""
 
     name: Literal["toy", "door"] = "toy"
-    max_steps: int = 500
-    """Time limit (truncation) in env steps; 500 toy, 1000 door."""
-    global_map: bool = False
-    """Toy: add the paper's 11×11×4 map observation (fed to a conv encoder)."""
     timeout_terminal: bool = False
     """Treat the time limit as terminal (the authors' code) instead of bootstrapping on it."""
-    shaped_reward: bool = False
-    """Toy: add the authors' optional potential-based shaping (0.1 per cell of progress)."""
-    start_radius: int = 0
-    """Toy, reduced task: start 1 … r cells from the target, in its room (0: the paper's starts)."""
+    toy: ToyConfig = ToyConfig()
+    door: DoorConfig = DoorConfig()
+
+    @property
+    def options(self) -> Any:
+        """The typed config of the env `name` (its section)."""
+        return getattr(self, self.name)
+
+    @property
+    def max_steps(self) -> int:
+        """The chosen env's time limit in env steps."""
+        return self.options.max_steps
+
+    def validate(self) -> None:
+        _check_choice("env.name", self.name, ENV_NAMES)
+        self.options.validate(f"env.{self.name}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,8 +93,8 @@ class HRLConfig:
     """
 
     hl: PPOConfig = PPOConfig(lr=1e-5, gamma=0.999, clip_eps=0.1, ent_coef=0.03)
-    option_len: int = 4
-    """T: the most LL steps an option lasts (toy 4, door 50)."""
+    option_len: int | None = None
+    """T: the most LL steps an option lasts; None: the env's (toy 4, door 50)."""
     intrinsic: Literal["paper", "original"] = "original"
     """LL reward: 'paper' scale·ΔL2 to the subgoal, or 'original' (the env's potential)."""
     intrinsic_scale: float = 30.0
@@ -92,8 +105,10 @@ class HRLConfig:
     """The HL acts but neither its params nor its optimizer state change for this many updates."""
     use_selector: bool = True
     """False: the ablation without embodiment selector (always base+arm)."""
-    subgoal_init_std: tuple[float, ...] = (0.1, 0.1, 0.25, 0.25)
-    subgoal_min_std: tuple[float, ...] = (0.1, 0.1, 0.25, 0.25)
+    subgoal_init_std: tuple[float, ...] | None = None
+    """The HL subgoal std at the start, per subgoal dim (normalised units); None: the env's."""
+    subgoal_min_std: tuple[float, ...] | None = None
+    """The HL subgoal std floor, per subgoal dim; None: the env's."""
     subgoal_std_final: float = 1.0
     """HL subgoal std multiplier at the last update, linear from 1 (1: the authors' constant)."""
 
@@ -102,9 +117,19 @@ class HRLConfig:
         """Whether the HL subgoal std follows a schedule (and the HL carries its scale)."""
         return self.subgoal_std_final != 1.0
 
+    def with_defaults(self, defaults: HRLDefaults) -> HRLConfig:
+        """This config with every unset (None) option field taken from the env's defaults."""
+        unset = {
+            name: getattr(defaults, name)
+            for name in ("option_len", "subgoal_init_std", "subgoal_min_std")
+            if getattr(self, name) is None
+        }
+        return dataclasses.replace(self, **unset)
+
     def validate(self, num_envs: int) -> None:
         validate_ppo("hrl.hl", self.hl, num_envs)
-        _check_positive_int("hrl.option_len", self.option_len)
+        if self.option_len is not None:
+            _check_positive_int("hrl.option_len", self.option_len)
         _check_choice("hrl.intrinsic", self.intrinsic, INTRINSIC_FORMS)
         _check_positive_float("hrl.intrinsic_scale", self.intrinsic_scale)
         _check_choice("hrl.hl_return", self.hl_return, HL_RETURNS)
@@ -114,7 +139,7 @@ class HRLConfig:
                 f"got {self.hl_freeze_updates!r}"
             )
         for name in ("subgoal_init_std", "subgoal_min_std"):
-            for i, v in enumerate(getattr(self, name)):
+            for i, v in enumerate(getattr(self, name) or ()):
                 _check_positive_float(f"hrl.{name}[{i}]", v)
         if not (
             isinstance(self.subgoal_std_final, (int, float)) and 0 < self.subgoal_std_final <= 1
@@ -123,7 +148,8 @@ class HRLConfig:
                 "hrl.subgoal_std_final: expected a number in (0, 1], "
                 f"got {self.subgoal_std_final!r}"
             )
-        if len(self.subgoal_init_std) != len(self.subgoal_min_std):
+        init, floor = self.subgoal_init_std, self.subgoal_min_std
+        if init is not None and floor is not None and len(init) != len(floor):
             raise ValueError(
                 f"hrl.subgoal_min_std: expected {len(self.subgoal_init_std)} values like "
                 f"hrl.subgoal_init_std, got {len(self.subgoal_min_std)}"
@@ -164,17 +190,7 @@ class TrainConfig:
         _check_choice("algo", self.algo, ALGOS)
         for name in ("num_envs", "num_steps", "num_seeds", "chunk_updates"):
             _check_positive_int(name, getattr(self, name))
-        _check_choice("env.name", self.env.name, ENV_NAMES)
-        _check_positive_int("env.max_steps", self.env.max_steps)
-        if not isinstance(self.env.start_radius, int) or self.env.start_radius < 0:
-            raise ValueError(
-                f"env.start_radius: expected a non-negative integer, got {self.env.start_radius!r}"
-            )
-        if self.env.start_radius and self.env.name != "toy":
-            raise ValueError(
-                "env.start_radius: expected 0 unless env.name is 'toy', "
-                f"got {self.env.start_radius} with env.name={self.env.name!r}"
-            )
+        self.env.validate()
         _check_positive_int("network.hidden_size", self.network.hidden_size)
         _check_positive_int("network.gru_size", self.network.gru_size)
         _check_positive_int("network.gru_unroll", self.network.gru_unroll)
@@ -219,11 +235,6 @@ def validate_ppo(prefix: str, ppo: PPOConfig, num_envs: int) -> None:
 def _check_choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
     if value not in allowed:
         raise ValueError(f"{name}: expected one of {', '.join(allowed)}, got {value!r}")
-
-
-def _check_positive_int(name: str, value: int) -> None:
-    if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-        raise ValueError(f"{name}: expected a positive integer, got {value!r}")
 
 
 def _check_positive_float(name: str, value: float) -> None:

@@ -19,6 +19,7 @@ from typing import Annotated, Any
 import jax
 import tyro
 
+from hrl4in_jax.envs import registry
 from hrl4in_jax.eval.batch import evaluate_run
 from hrl4in_jax.eval.run_loading import LoadedRun, load_run
 from hrl4in_jax.run.cli_parse import parse_cli
@@ -63,6 +64,9 @@ def table(summaries: list[dict[str, Any]], seeds: list[int]) -> str:
     names = list(summaries[0]["selector_usage"])
     head = ["seed", "success [95% CI]", "length", "ratio", "return", "energy-saving"]
     head += ["option len", "subgoal", "usage " + "/".join(names)]
+    # env-specific columns: collision steps, and the steps to each task stage
+    extra = [k for k in summaries[0] if k == "collision_steps" or k.startswith("time_to/")]
+    head += [k.replace("collision_steps", "collisions").replace("time_to/", "t ") for k in extra]
     rows = []
     for seed, s in zip(seeds, summaries, strict=True):
         lo, hi = s["success_ci95"]
@@ -78,6 +82,7 @@ def table(summaries: list[dict[str, Any]], seeds: list[int]) -> str:
                 _fmt(s["option_length"], ".2f"),
                 _fmt(s["subgoal_success"], ".3f"),
                 usage,
+                *(_fmt(s[k], ".1f") for k in extra),
             ]
         )
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
@@ -88,6 +93,7 @@ def table(summaries: list[dict[str, Any]], seeds: list[int]) -> str:
 def report(run: LoadedRun, args: EvalArgs, summaries: list[dict[str, Any]]) -> dict[str, Any]:
     """What `eval.json` holds: where the policy came from, how it was run, each seed's summary."""
     seeds = list(range(run.config.num_seeds)) if args.seed_index is None else [args.seed_index]
+    has_fixed_starts = registry.entry(run.config.env.name).fixed_starts is not None
     return {
         "run_dir": str(run.path),
         "preset": run.preset,
@@ -96,7 +102,7 @@ def report(run: LoadedRun, args: EvalArgs, summaries: list[dict[str, Any]]) -> d
         "checkpoint": args.checkpoint,
         "checkpoint_update": run.step,
         "greedy": args.greedy,
-        "starts": "all" if args.episodes is None and run.config.env.name == "toy" else "random",
+        "starts": "all" if args.episodes is None and has_fixed_starts else "random",
         "key": args.key,
         "seeds": seeds,
         "summaries": summaries,

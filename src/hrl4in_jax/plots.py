@@ -4,34 +4,29 @@ All figures are `matplotlib.figure.Figure`s built without pyplot (no display nee
 the Agg renderer), returned for notebooks and also saved to `path` when one is given.
 - `learning_curves`: success and return against env steps from `metrics.jsonl`, the mean over
   seeds with a 95 % t-interval band; several runs on one figure for method comparison.
-- `selector_heatmap`: toy, one panel per selector, the probability of using it in each cell.
-- `toy_trajectory` / `toy_trajectory_phases`: a toy episode with the subgoals of its options,
-  whole or split where the selector changes (the paper's three-phase figure).
-- `selector_scatter`: top-down points coloured by selector (the door env's base positions).
+- `selector_scatter`: top-down points coloured by selector (e.g. the door env's base positions).
+- `env_figures(name)`: the module with an env's own figures (the toy's heatmap and trajectory
+  phases, the door's layout scatter and phase figure), from the env registry.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from scipy import stats
 
-from hrl4in_jax.envs.toy import layout, make_state
-from hrl4in_jax.envs.toy.render import draw
+from hrl4in_jax.envs import registry
+from hrl4in_jax.envs.figure_style import SELECTOR_COLORS, save
 from hrl4in_jax.run.metrics_log import read_records
 
-SELECTOR_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e")
-TOY_FIELDS = ("row", "col", "orientation", "door", "target_row", "target_col", "step_count")
 
-
-def _save(fig: Figure, path: str | Path | None) -> Figure:
-    if path is not None:
-        fig.savefig(path, dpi=120)
-    return fig
+def env_figures(env_name: str) -> Any:
+    """The module holding env `env_name`'s own figures (see its registry entry)."""
+    return registry.entry(env_name).figure_module()
 
 
 def seed_curves(run_dir: str | Path, metric: str) -> tuple[np.ndarray, np.ndarray]:
@@ -83,96 +78,7 @@ def learning_curves(
         ax.set_ylabel(metric)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    return _save(fig, path)
-
-
-def selector_heatmap(
-    usage: np.ndarray,
-    selector_names: Sequence[str],
-    path: str | Path | None = None,
-    title: str | None = None,
-) -> Figure:
-    """Toy: one panel per selector, the probability of using it in each cell (`usage` from
-    `eval.selector_usage_by_cell`, [E, 11, 11]); walls dark, unvisited cells blank."""
-    e = usage.shape[0]
-    fig = Figure(figsize=(3.2 * e + 0.8, 3.4), layout="constrained")
-    axes = fig.subplots(1, e, squeeze=False)[0]
-    walls = np.where(layout.WALLS, 1.0, np.nan)
-    image = None
-    for i, ax in enumerate(axes):
-        ax.imshow(walls, cmap=ListedColormap(["#4a4a4a"]), vmin=0, vmax=1)
-        image = ax.imshow(usage[i], cmap="viridis", vmin=0.0, vmax=1.0, gid="usage")
-        ax.plot(layout.DOOR_COL, layout.DOOR_ROW, "s", mfc="none", mec="w", ms=12)
-        ax.set_title(selector_names[i], fontsize=10)
-        ax.set_xticks([])
-        ax.set_yticks([])
-    fig.colorbar(image, ax=list(axes), shrink=0.8, label="probability")
-    if title:
-        fig.suptitle(title, fontsize=10)
-    return _save(fig, path)
-
-
-def _episode(records: Mapping[str, np.ndarray], episode: int) -> dict[str, np.ndarray]:
-    """One toy episode's trajectory: states [L + 1], selectors, subgoals and decisions [L]."""
-    length = int(records["length"][episode])
-    out = {name: np.asarray(records[f"traj/{name}"][episode][: length + 1]) for name in TOY_FIELDS}
-    for name in ("selector", "subgoal", "decision"):
-        out[name] = np.asarray(records[f"traj/{name}"][episode][:length])
-    return out
-
-
-def _draw_segment(ax, ep: dict[str, np.ndarray], lo: int, hi: int) -> None:
-    """States lo … hi and the subgoals set by decisions at steps lo … hi − 1."""
-    states = make_state(**{name: ep[name][lo : hi + 1] for name in TOY_FIELDS})
-    decided = np.flatnonzero(ep["decision"][lo:hi]) + lo
-    subgoals = ep["subgoal"][decided] if decided.size and ep["subgoal"].shape[-1] else None
-    draw(ax, states, subgoals)
-
-
-def toy_trajectory(
-    records: Mapping[str, np.ndarray],
-    episode: int,
-    path: str | Path | None = None,
-    title: str | None = None,
-) -> Figure:
-    """One toy episode (trajectory records, see `eval.episodes`) with all its subgoals."""
-    ep = _episode(records, episode)
-    fig = Figure(figsize=(4, 4), layout="constrained")
-    ax = fig.add_subplot()
-    _draw_segment(ax, ep, 0, len(ep["selector"]))
-    ax.set_title(title or f"episode {episode}: {len(ep['selector'])} steps", fontsize=9)
-    return _save(fig, path)
-
-
-def selector_phases(selector: np.ndarray, max_phases: int) -> list[tuple[int, int]]:
-    """`(first step, end step)` of the runs of equal selector; runs past `max_phases` − 1 are
-    merged into the last phase."""
-    change = np.flatnonzero(np.diff(selector)) + 1
-    bounds = [0, *change.tolist(), len(selector)]
-    phases = list(zip(bounds[:-1], bounds[1:], strict=True))
-    if len(phases) > max_phases:
-        phases = phases[: max_phases - 1] + [(phases[max_phases - 1][0], phases[-1][1])]
-    return phases
-
-
-def toy_trajectory_phases(
-    records: Mapping[str, np.ndarray],
-    episode: int,
-    selector_names: Sequence[str],
-    path: str | Path | None = None,
-    max_phases: int = 3,
-) -> Figure:
-    """A toy episode split where the selector changes, one panel per phase with its subgoals
-    (e.g. base-only to the door, base+arm to open it, base-only to the goal)."""
-    ep = _episode(records, episode)
-    phases = selector_phases(ep["selector"], max_phases)
-    fig = Figure(figsize=(3.2 * len(phases), 3.4), layout="constrained")
-    axes = fig.subplots(1, len(phases), squeeze=False)[0]
-    for ax, (lo, hi) in zip(axes, phases, strict=True):
-        _draw_segment(ax, ep, lo, hi)
-        names = sorted({selector_names[s] for s in ep["selector"][lo:hi]})
-        ax.set_title(f"steps {lo}–{hi}: {', '.join(names)}", fontsize=9)
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def selector_scatter(
@@ -198,4 +104,4 @@ def selector_scatter(
     ax.legend(fontsize=8, markerscale=3)
     if title:
         ax.set_title(title, fontsize=9)
-    return _save(fig, path)
+    return save(fig, path)

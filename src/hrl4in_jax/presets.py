@@ -1,4 +1,5 @@
-"""Named training presets: data, not code paths. Adding one is one entry in `PRESETS`.
+"""Named training presets: data, not code paths. Adding one is one entry in `TOY_PRESETS` or
+`DOOR_PRESETS` (together `PRESETS`).
 
 `python -m hrl4in_jax.train PRESET [--field value ...]` starts from the preset and applies the
 overrides; `python -m hrl4in_jax.train` alone runs `DEFAULT_PRESET`.
@@ -9,6 +10,8 @@ from __future__ import annotations
 import dataclasses
 
 from hrl4in_jax.config import EnvConfig, HRLConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.envs.door.config import DoorConfig
+from hrl4in_jax.envs.toy.config import ToyConfig
 
 
 @dataclasses.dataclass(frozen=True)
@@ -32,7 +35,7 @@ def _with_batch(config: TrainConfig, num_envs: int, num_minibatches: int, **fiel
 
 _HRL4IN_QUICK = TrainConfig(
     algo="hrl4in",
-    env=EnvConfig(timeout_terminal=True, shaped_reward=True),
+    env=EnvConfig(timeout_terminal=True, toy=ToyConfig(shaped_reward=True)),
     network=NetworkConfig(hidden_size=64, gru_size=64),
     ppo=PPOConfig(lr=1e-3, clip_eps=0.1, anneal_clip=True, ent_coef=0.03, num_minibatches=4),
     hrl=HRLConfig(
@@ -56,7 +59,7 @@ _HRL4IN_GPU = _with_batch(
 """toy-hrl4in-gpu (commented there), the base of toy-hrl4in-decay."""
 
 
-PRESETS: dict[str, Preset] = {
+TOY_PRESETS: dict[str, Preset] = {
     "toy-quick": Preset(
         "flat PPO on the toy env, small GRU, a few minutes on a laptop CPU",
         TrainConfig(
@@ -204,5 +207,77 @@ PRESETS: dict[str, Preset] = {
         ),
     ),
 }
+
+
+# The door env: GRU 512 / Dense 256 at both levels as in the paper, the 16×16 depth image through
+# strided convs (3×3 kernels, strides 2/1/1: 16 → 7 → 5 → 3 pixels, 32 channels, 288 features).
+_DOOR_NETWORK = NetworkConfig(
+    hidden_size=256, gru_size=512, conv_kernels=(3, 3, 3), conv_strides=(2, 1, 1)
+)
+_DOOR_BUDGET = dict(num_envs=256, num_steps=128, total_env_steps=50_000_000, chunk_updates=20)
+
+# The authors' door (Gibson) script adapted to many envs: their LL/HL (lr 1e-4 / 1e-5, γ 0.99 at
+# both levels, clip 0.1 with the LL's decaying, entropy 0.01, 4 epochs, 30·ΔL2 intrinsic reward in
+# metres, T = 50 and the subgoal std [0.6, 0.6, 0.1] m with floor 0.05 m, the env's HRL
+# defaults), the time limit terminal as in their code. Changed: 256 envs × 128 steps (32768
+# samples an update, 1525 updates in 50M steps) in 4 minibatches of 64 whole env sequences,
+# where theirs stepped 1 env × 1024 in one minibatch: on a GPU many envs are nearly free.
+_DOOR_HRL4IN = TrainConfig(
+    algo="hrl4in",
+    env=EnvConfig(name="door", timeout_terminal=True, door=DoorConfig()),
+    network=_DOOR_NETWORK,
+    ppo=PPOConfig(lr=1e-4, clip_eps=0.1, anneal_clip=True, ent_coef=0.01, num_minibatches=4),
+    hrl=HRLConfig(
+        hl=PPOConfig(lr=1e-5, gamma=0.99, clip_eps=0.1, ent_coef=0.01, num_minibatches=4),
+        intrinsic="paper",
+        intrinsic_scale=30.0,
+    ),
+    **_DOOR_BUDGET,
+)
+
+
+def _door_ablation(**door_fields) -> TrainConfig:
+    """`door-hrl4in` with some reward weights of the door env changed."""
+    env = dataclasses.replace(
+        _DOOR_HRL4IN.env, door=dataclasses.replace(_DOOR_HRL4IN.env.door, **door_fields)
+    )
+    return dataclasses.replace(_DOOR_HRL4IN, env=env)
+
+
+DOOR_PRESETS: dict[str, Preset] = {
+    "door-hrl4in": Preset(
+        "HRL4IN on the door env, the authors' door script with 256 envs × 128 (50M steps)",
+        _DOOR_HRL4IN,
+    ),
+    # The paper's flat baseline: its table's PPO (no run script was released) with the same
+    # reward, network, envs, env steps and time-limit handling as door-hrl4in.
+    "door-ppo": Preset(
+        "flat recurrent PPO on the door env, the paper table, door-hrl4in's reward and env steps",
+        dataclasses.replace(
+            _DOOR_HRL4IN,
+            algo="ppo",
+            ppo=PPOConfig(lr=1e-4, gamma=0.99, clip_eps=0.2, ent_coef=0.01, num_minibatches=4),
+        ),
+    ),
+    "door-hrl4in-no-selector": Preset(
+        "door-hrl4in without the embodiment selector (always base+arm): the paper's ablation",
+        dataclasses.replace(
+            _DOOR_HRL4IN, hrl=dataclasses.replace(_DOOR_HRL4IN.hrl, use_selector=False)
+        ),
+    ),
+    "door-hrl4in-no-energy": Preset(
+        "door-hrl4in without the energy penalty (r_energy weight 0): the paper's ablation",
+        _door_ablation(reward_energy=0.0),
+    ),
+    "door-hrl4in-no-collision": Preset(
+        "door-hrl4in without the collision penalty (r_collision weight 0): the paper's ablation",
+        _door_ablation(reward_collision=0.0),
+    ),
+    "door-hrl4in-no-progress": Preset(
+        "door-hrl4in without the progress reward (r_progress weight 0): the paper's ablation",
+        _door_ablation(reward_progress=0.0),
+    ),
+}
+PRESETS: dict[str, Preset] = {**TOY_PRESETS, **DOOR_PRESETS}
 
 DEFAULT_PRESET = "toy-hrl4in-quick"

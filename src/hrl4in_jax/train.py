@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
-import importlib
 import json
 import re
 import sys
@@ -22,7 +21,7 @@ import jax
 import tyro
 
 from hrl4in_jax.config import TrainConfig
-from hrl4in_jax.learners.api import Learner
+from hrl4in_jax.learners.registry import make_learner
 from hrl4in_jax.presets import DEFAULT_PRESET, PRESETS
 from hrl4in_jax.run import distributed, runner
 from hrl4in_jax.run.checkpoints import CheckpointError
@@ -33,9 +32,6 @@ from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder, check_resumable
 
 PresetName = Literal[tuple(PRESETS)]  # type: ignore[valid-type]
-
-LEARNERS = {"ppo": "hrl4in_jax.learners.ppo", "hrl4in": "hrl4in_jax.learners.hrl4in"}
-"""Module of each algo's `make_train(config) -> Learner`, imported on use."""
 
 EXIT_CODES = {"nonfinite": 1, "interrupted": 130}
 """Exit codes of runs that did not finish; 0 for `complete` and `stopped`, 2 for bad input."""
@@ -95,14 +91,6 @@ def _cli(args: list[str], default: Job) -> Job:
         raise ValueError(
             f"preset: expected one of {', '.join(PRESETS)}, got {bad.group(1)!r}"
         ) from None
-
-
-def make_learner(config: TrainConfig) -> Learner:
-    if config.algo not in LEARNERS:
-        raise ValueError(
-            f"algo: {config.algo!r} has no learner yet; expected one of {', '.join(LEARNERS)}"
-        )
-    return importlib.import_module(LEARNERS[config.algo]).make_train(config)
 
 
 def prepare(preset: str, train: TrainConfig, run: RunConfig) -> tuple[RunFolder, bool]:

@@ -8,22 +8,24 @@ import pytest
 
 from hrl4in_jax.config import EnvConfig, NetworkConfig, TrainConfig
 from hrl4in_jax.envs import AutoReset, Box, EpisodeStats, MultiDiscrete
+from hrl4in_jax.envs.door.config import DoorConfig
 from hrl4in_jax.envs.toy import ToyEnv
+from hrl4in_jax.envs.toy.config import ToyConfig
 from hrl4in_jax.envs.toy.nearby import NearbyToyEnv, nearby_start_table
 from hrl4in_jax.learners.env_factory import action_head, make_env
 from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead
 
 
 def test_make_env_wraps_the_toy_env_for_learners():
-    env = make_env(EnvConfig(max_steps=7, global_map=True))
+    env = make_env(EnvConfig(toy=ToyConfig(max_steps=7, global_map=True)))
     assert isinstance(env, EpisodeStats) and isinstance(env.env, AutoReset)
     assert type(env.unwrapped) is ToyEnv and env.max_steps == 7 and env.global_map
-    assert type(make_env(EnvConfig(start_radius=2)).unwrapped) is NearbyToyEnv
+    assert type(make_env(EnvConfig(toy=ToyConfig(start_radius=2))).unwrapped) is NearbyToyEnv
 
 
-def test_unbuilt_env_is_a_one_line_error():
-    with pytest.raises(ValueError, match=r"env.name: expected one of toy \(built so far\)"):
-        make_env(EnvConfig(name="door"))
+def test_unknown_env_is_a_one_line_error():
+    with pytest.raises(ValueError, match=r"env.name: expected one of toy, door, got 'house'"):
+        make_env(EnvConfig(name="house"))
 
 
 def test_nearby_start_table_is_every_close_pair_in_the_right_room():
@@ -67,7 +69,6 @@ def test_action_head_follows_the_action_spec():
 @pytest.mark.parametrize(
     ("section", "field", "value", "message"),
     [
-        ("env", "start_radius", -1, "env.start_radius: expected a non-negative integer"),
         ("network", "conv_kernels", (3, 0, 3), r"network.conv_kernels\[1\]: expected a positive"),
         ("network", "conv_strides", (1, 1, -2), r"network.conv_strides\[2\]: expected a positive"),
         ("network", "action_std_init", 0.0, "network.action_std_init: expected a finite number"),
@@ -82,7 +83,19 @@ def test_added_config_fields_are_validated(section, field, value, message):
         dataclasses.replace(config, **{section: sub}).validate()
 
 
-def test_start_radius_is_toy_only():
-    config = TrainConfig(env=EnvConfig(name="door", start_radius=2))
-    with pytest.raises(ValueError, match="env.start_radius: expected 0 unless env.name is 'toy'"):
-        config.validate()
+@pytest.mark.parametrize(
+    ("env", "message"),
+    [
+        (EnvConfig(toy=ToyConfig(start_radius=-1)), "env.toy.start_radius: expected a non-neg"),
+        (EnvConfig(toy=ToyConfig(max_steps=0)), "env.toy.max_steps: expected a positive integer"),
+        (EnvConfig(name="door", door=DoorConfig(depth_resolution=0)), "env.door.depth_resolution"),
+        (EnvConfig(name="door", door=DoorConfig(reward_energy=float("nan"))), "env.door.reward_e"),
+    ],
+)
+def test_the_chosen_envs_section_is_validated(env, message):
+    with pytest.raises(ValueError, match=message):
+        TrainConfig(env=env).validate()
+
+
+def test_only_the_chosen_envs_section_counts():
+    TrainConfig(env=EnvConfig(name="door", toy=ToyConfig(start_radius=-1))).validate()

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from hrl4in_jax.config import HRLConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.envs.toy.subgoals import SUBGOAL_SPACE
 from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.api import run_updates
 from hrl4in_jax.nn.actor_critic import unroll
@@ -30,6 +31,7 @@ SMALL = TrainConfig(
         subgoal_std_final=0.25,
     ),
 )
+TOY_HRL = SMALL.hrl.with_defaults(SUBGOAL_SPACE.defaults)  # option_len and stds: the toy's
 
 
 @pytest.fixture(scope="module")
@@ -109,7 +111,7 @@ def test_options_carry_over_and_respect_t(run):
     dec = np.asarray(traj.decision)
     assert dec[0].all()  # every env starts with a decision
     length = np.asarray(traj.option_length)
-    assert length.max() <= SMALL.hrl.option_len
+    assert length.max() <= TOY_HRL.option_len == 4
     # The next step after an option end is a decision; otherwise the option continues.
     ended = np.asarray(traj.option_end)
     np.testing.assert_array_equal(dec[1:], ended[:-1])
@@ -143,7 +145,7 @@ def test_subgoal_std_schedule_reaches_its_final_scale_and_gets_no_gradient(run):
     (b,) = [
         x for p, x in jax.tree_util.tree_leaves_with_path(ts.hl_params) if "std_param" in str(p)
     ]
-    floor = np.asarray(SMALL.hrl.subgoal_min_std)
+    floor = np.asarray(TOY_HRL.subgoal_min_std)
     unscaled = np.maximum(jax.nn.softplus(np.asarray(b)), floor)
     subgoal_std = np.asarray(dist.parts[0].std)  # [N, 4]
     np.testing.assert_allclose(subgoal_std, np.broadcast_to(unscaled * 0.25, subgoal_std.shape))
@@ -185,11 +187,12 @@ def test_config_validation_names_hrl_fields():
 REDUCED_TASK = """
 import json, jax, jax.numpy as jnp, numpy as np
 from hrl4in_jax.config import EnvConfig, HRLConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.envs.toy.config import ToyConfig
 from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.api import run_updates
 cfg = TrainConfig(
     algo="hrl4in",
-    env=EnvConfig(start_radius=2, max_steps=8, timeout_terminal=True),
+    env=EnvConfig(timeout_terminal=True, toy=ToyConfig(start_radius=2, max_steps=8)),
     network=NetworkConfig(hidden_size=64, gru_size=32),
     ppo=PPOConfig(lr=3e-3, clip_eps=0.1, ent_coef=0.03, num_minibatches=4, anneal_clip=True),
     hrl=HRLConfig(

@@ -6,12 +6,13 @@ import numpy as np
 import pytest
 
 from hrl4in_jax.config import EnvConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.envs.toy.config import ToyConfig
 from hrl4in_jax.learners.api import run_updates
 from hrl4in_jax.learners.ppo import make_train, train
 
 NUM_UPDATES = 4
 SMALL = TrainConfig(
-    env=EnvConfig(max_steps=6),  # truncations inside every rollout
+    env=EnvConfig(toy=ToyConfig(max_steps=6)),  # truncations inside every rollout
     network=NetworkConfig(hidden_size=32, gru_size=16),
     ppo=PPOConfig(lr=1e-3, update_epochs=2, num_minibatches=2, anneal_clip=True),
     num_envs=4,
@@ -121,8 +122,8 @@ def test_nonfinite_params_raise_the_flag(chunk, start):
 
 
 def test_invalid_config_fails_before_compiling():
-    bad = TrainConfig(env=EnvConfig(start_radius=-1))
-    with pytest.raises(ValueError, match="env.start_radius: expected a non-negative integer"):
+    bad = TrainConfig(env=EnvConfig(toy=ToyConfig(start_radius=-1)))
+    with pytest.raises(ValueError, match="env.toy.start_radius: expected a non-negative integer"):
         make_train(bad)
 
 
@@ -131,7 +132,7 @@ def test_flat_ppo_solves_the_nearby_start_toy_task():
     """Reduced task: start 1–3 cells from the target in its room, time limit 12 steps (a random
     policy succeeds in ~16 % of episodes). ~120k env steps."""
     config = TrainConfig(
-        env=EnvConfig(max_steps=12, start_radius=3),
+        env=EnvConfig(toy=ToyConfig(max_steps=12, start_radius=3)),
         network=NetworkConfig(hidden_size=64, gru_size=32),
         ppo=PPOConfig(lr=3e-3, num_minibatches=4),
         num_envs=64,

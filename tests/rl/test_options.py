@@ -66,7 +66,7 @@ def test_option_times_out_after_t_steps_and_ends_with_the_episode():
 def test_ll_inputs_are_masked_by_the_selector():
     x = _x(5, 4, 0, door=1)
     opt = _started(x, np.array([0.4, 0.4, 0.5, 2.0], np.float32), toy.ARM_ONLY)
-    extra = opts.ll_inputs(SPACE, opt, jnp.asarray(x)[None])
+    extra = opts.ll_inputs(SPACE, opt, {"sensor": jnp.asarray(x)[None]})
     np.testing.assert_allclose(extra["subgoal"][0], [0, 0, 0, 2.0], atol=1e-6)
     np.testing.assert_array_equal(extra["subgoal_mask"][0], [0, 0, 0, 1])
     np.testing.assert_array_equal(extra["action_mask"][0], [0, 1])

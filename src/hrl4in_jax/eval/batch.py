@@ -1,14 +1,14 @@
-"""Batch evaluation of trained policies: N episodes, or on the toy env every one of its starts.
+"""Batch evaluation of trained policies: N episodes, or every one of an env's fixed starts.
 
 The env is the config's env without the learners' wrappers (no auto-reset: each episode runs
-once). Episodes start from `env.reset` with one key each, or, for the toy env's `all_starts`,
-from `reset_to` every one of the 5184 reset configurations in index order. One jitted program
-runs the episodes of one seed, or, vmapped over the parameters, of all seeds at once.
+once). Episodes start from `env.reset` with one key each, or, for an env with fixed starts (the
+toy env's 5184), from each of them in index order. One jitted program runs the episodes of one
+seed, or, vmapped over the parameters, of all seeds at once. Everything env-specific comes from
+the env registry's hooks.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 from collections.abc import Callable
 from typing import Any
@@ -17,39 +17,18 @@ import jax
 import numpy as np
 
 from hrl4in_jax.config import TrainConfig
+from hrl4in_jax.envs import registry
 from hrl4in_jax.envs.core import Env, State
-from hrl4in_jax.envs.toy import ToyEnv, all_starts
-from hrl4in_jax.envs.toy.solver import optimal_action, optimal_steps_per_start
-from hrl4in_jax.envs.toy.subgoals import BASE_AND_ARM
 from hrl4in_jax.eval.episodes import Records, run_episodes
-from hrl4in_jax.eval.policies import EvalPolicy, callable_policy, learned_policy, policy_params
+from hrl4in_jax.eval.policies import learned_policy, policy_params
 from hrl4in_jax.eval.run_loading import LoadedRun
 from hrl4in_jax.eval.summary import FULL_BODY_ENERGY, seed_records, summarize
-from hrl4in_jax.learners.env_factory import ENV_BUILDERS
-
-DEFAULT_EPISODES = 100  # for envs without a fixed set of starts
-
-
-def _toy_pose(s: Any) -> dict[str, jax.Array]:
-    return {f.name: getattr(s, f.name) for f in dataclasses.fields(s)}
-
-
-def _door_pose(s: Any) -> dict[str, jax.Array]:
-    return {"qpos": s.data.qpos}
-
-
-POSES = {"toy": _toy_pose, "door": _door_pose}
-"""What a trajectory keeps of each env's dynamics state, per step (small, for plotting)."""
+from hrl4in_jax.learners.api import EvalPolicy
 
 
 def evaluation_env(config: TrainConfig) -> Env:
     """The config's env as the learner sees it, minus the auto-reset and statistics wrappers."""
-    if config.env.name not in ENV_BUILDERS:
-        raise ValueError(
-            f"env.name: expected one of {', '.join(ENV_BUILDERS)} to evaluate, "
-            f"got {config.env.name!r}"
-        )
-    return ENV_BUILDERS[config.env.name](config.env)
+    return registry.make(config.env.name, config.env.options)
 
 
 def selectors(env: Env) -> tuple[tuple[str, ...], np.ndarray]:
@@ -60,15 +39,13 @@ def selectors(env: Env) -> tuple[tuple[str, ...], np.ndarray]:
     return tuple(space.selector_names), np.asarray(space.energy, np.float32)
 
 
-def first_states(env: Env, key: jax.Array, episodes: int | None) -> State:
-    """`episodes` random starts from `env.reset`, or (None, toy env) all starts in index order."""
+def first_states(env: Env, entry: registry.EnvEntry, key: jax.Array, episodes: int | None) -> State:
+    """`episodes` random starts from `env.reset`, or (None) the env's fixed starts in order."""
     if episodes is None:
-        if not isinstance(env.unwrapped, ToyEnv):
-            raise ValueError("episodes: every start is defined for the toy env only; pass N")
-        starts = all_starts()
-        keys = jax.random.split(key, starts.row.shape[0])
-        return jax.vmap(env.reset_to)(starts, keys)
-    if not isinstance(episodes, int) or episodes < 1:
+        if entry.fixed_starts is None:
+            raise ValueError("episodes: this env has no fixed set of starts; pass N")
+        return entry.fixed_starts(env, key)
+    if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes: expected a positive integer, got {episodes!r}")
     return jax.vmap(env.reset)(jax.random.split(key, episodes))
 
@@ -78,22 +55,32 @@ def make_program(
     policy: EvalPolicy,
     *,
     episodes: int | None,
-    env_name: str | None = None,
+    env_name: str,
     keep_trajectory: bool = False,
     seed_axis: bool = False,
 ) -> Callable[[Any, jax.Array], Records]:
     """The jitted `(params, key) -> records` of `policy` on `env` (see `episodes.run_episodes`).
 
     With `seed_axis` the leaves of `params` carry a leading seed axis, and so do the records.
-    `env_name` picks the trajectory's pose fields (`POSES`) when `keep_trajectory`.
+    `env_name` names the registry entry that gives the starts and, when `keep_trajectory`, the
+    trajectory's pose fields.
     """
     _, energy = selectors(env)
-    pose = POSES[env_name] if keep_trajectory else None
+    entry = registry.entry(env_name)
+    pose = functools.partial(entry.pose, env) if keep_trajectory else None
     max_steps = int(env.unwrapped.max_steps)
 
     def one_seed(p: Any, first: State, key: jax.Array) -> Records:
         return run_episodes(
-            env, policy, p, first, key, max_steps=max_steps, energy_per_selector=energy, pose=pose
+            env,
+            policy,
+            p,
+            first,
+            key,
+            max_steps=max_steps,
+            energy_per_selector=energy,
+            pose=pose,
+            first_true=entry.first_true,
         )
 
     run = jax.vmap(one_seed, in_axes=(0, None, None)) if seed_axis else one_seed
@@ -101,7 +88,7 @@ def make_program(
     @jax.jit
     def program(params: Any, key: jax.Array) -> Records:
         reset_key, run_key = jax.random.split(key)
-        return run(params, first_states(env, reset_key, episodes), run_key)
+        return run(params, first_states(env, entry, reset_key, episodes), run_key)
 
     return program
 
@@ -147,14 +134,7 @@ def evaluate_learned(
     return jax.device_get(program(params, key))
 
 
-def check_toy(config: TrainConfig) -> None:
-    if config.env.name != "toy":
-        raise ValueError(
-            f"env.name: all-starts evaluation needs the toy env, got {config.env.name!r}"
-        )
-
-
-def evaluate_toy_all_starts(
+def evaluate_all_starts(
     config: TrainConfig,
     train_state: Any,
     greedy: bool,
@@ -162,11 +142,9 @@ def evaluate_toy_all_starts(
     key: jax.Array | None = None,
     keep_trajectory: bool = True,
 ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """One seed's policy (an unbatched train state) on all 5184 toy starts: `(records, summary)`.
-
-    Records are in start-index order (`envs.toy.start_from_index`) and include `optimal_length`.
-    """
-    check_toy(config)
+    """One seed's policy (an unbatched train state) on every fixed start of its env (the toy's
+    5184): `(records, summary)`. Records are in start-index order and, where the env knows them,
+    include each start's `optimal_length`."""
     records = evaluate_learned(
         config,
         policy_params(config, train_state),
@@ -175,15 +153,19 @@ def evaluate_toy_all_starts(
         episodes=None,
         keep_trajectory=keep_trajectory,
     )
-    records["optimal_length"] = optimal_steps_per_start()
+    optimal = _optimal_lengths(config, None)
+    if optimal is not None:
+        records["optimal_length"] = optimal
     names, _ = selectors(evaluation_env(config))
-    return records, summarize(records, names, records["optimal_length"])
+    return records, summarize(records, names, optimal)
 
 
-def solver_policy() -> EvalPolicy:
-    """The toy env's BFS-optimal policy (whole body), for reference rows and tests."""
-    act = lambda state, key: jax.vmap(optimal_action)(state.env_state)
-    return callable_policy(act, full_body=BASE_AND_ARM)
+def _optimal_lengths(config: TrainConfig, episodes: int | None) -> np.ndarray | None:
+    """The best length of each fixed start when all of them are evaluated and the env knows it."""
+    entry = registry.entry(config.env.name)
+    if episodes is not None or entry.optimal_lengths is None:
+        return None
+    return entry.optimal_lengths()
 
 
 def take_seed(train_state: Any, seed: int) -> Any:
@@ -202,16 +184,17 @@ def evaluate_run(
 ) -> tuple[dict[str, np.ndarray], list[dict[str, Any]]]:
     """All seeds of a restored run at once (records `[S, N, ...]`), or one (`seed_index`).
 
-    `episodes` None means every start on the toy env and `DEFAULT_EPISODES` elsewhere. Returns
-    the records and one summary per evaluated seed.
+    `episodes` None means the env's fixed starts where it has them, else its registry entry's
+    `default_episodes`. Returns the records and one summary per evaluated seed.
     """
     config = run.config
     if seed_index is not None and not 0 <= seed_index < config.num_seeds:
         raise ValueError(
             f"seed_index: expected an integer in [0, {config.num_seeds - 1}], got {seed_index}"
         )
-    if episodes is None and config.env.name != "toy":
-        episodes = DEFAULT_EPISODES
+    entry = registry.entry(config.env.name)
+    if episodes is None and entry.fixed_starts is None:
+        episodes = entry.default_episodes
     state = run.train_state  # leaves [S, ...]
     if seed_index is not None:
         state = jax.tree.map(lambda x: x[seed_index : seed_index + 1], state)
@@ -225,7 +208,7 @@ def evaluate_run(
         seed_axis=True,
     )
     names, _ = selectors(evaluation_env(config))
-    optimal = optimal_steps_per_start() if episodes is None else None
+    optimal = _optimal_lengths(config, episodes)
     num = records["success"].shape[0]
     summaries = [summarize(seed_records(records, s), names, optimal) for s in range(num)]
     return records, summaries

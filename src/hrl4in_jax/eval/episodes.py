@@ -12,6 +12,8 @@ Records (leaves `[N, ...]`):
 - `options`, `subgoals_reached`: options ended and how many of them reached their subgoal;
 - `selector_steps` `[N, E]`: steps taken under each selector;
 - `sum/<name>`: every env metric summed over the episode (e.g. the door env's collision steps);
+- `first/<name>` for each of `first_true`'s metrics: the step count at which it was first true
+  (1 = after the first step), 0 if never (e.g. the door env's time to grasp);
 - with `pose`: `traj/<field>` `[N, T + 1, ...]`, `traj/selector` `[N, T]` (−1 after the end),
   `traj/subgoal` `[N, T, D]`, `traj/decision` `[N, T]`.
 """
@@ -26,7 +28,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from hrl4in_jax.envs.core import Env, State
-from hrl4in_jax.eval.policies import EvalPolicy
+from hrl4in_jax.learners.api import EvalPolicy
 
 Records = dict[str, jax.Array]
 
@@ -54,6 +56,7 @@ def run_episodes(
     max_steps: int,
     energy_per_selector: np.ndarray,
     pose: Callable[[Any], dict[str, jax.Array]] | None = None,
+    first_true: tuple[str, ...] = (),
 ) -> Records:
     """Runs the episodes that start at `first` (an unwrapped env's batched states) to their end.
 
@@ -76,6 +79,7 @@ def run_episodes(
         "selector_steps": jnp.zeros((n, num_selectors), jnp.int32),
     }
     totals.update({f"sum/{k}": jnp.zeros(v.shape, _sum_dtype(v)) for k, v in first.metrics.items()})
+    totals.update({f"first/{k}": jnp.zeros((n,), jnp.int32) for k in first_true})
     traj = {}
     if pose is not None:
         for name, x in pose(first.env_state).items():
@@ -107,6 +111,9 @@ def run_episodes(
         totals["selector_steps"] = totals["selector_steps"] + one_hot * live[:, None]
         for k, v in nxt.metrics.items():
             totals[f"sum/{k}"] = totals[f"sum/{k}"] + jnp.where(live, v, 0).astype(_sum_dtype(v))
+        for k in first_true:
+            new = live & nxt.metrics[k] & (totals[f"first/{k}"] == 0)
+            totals[f"first/{k}"] = jnp.where(new, t + 1, totals[f"first/{k}"])
         state = _where(live, nxt, state)
         if pose is not None:
             traj = dict(traj)

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from hrl4in_jax.config import TrainConfig
+from hrl4in_jax.learners.registry import make_learner
 from hrl4in_jax.run.checkpoints import CheckpointError, Checkpoints
 from hrl4in_jax.run.run_folder import RunFolder
 from hrl4in_jax.run.runner import SeedChunks, seed_keys
@@ -49,12 +50,6 @@ def _quiet_orbax():
         logger.setLevel(level)
 
 
-def _learner(config: TrainConfig):
-    from hrl4in_jax.train import make_learner  # the CLI module's algo → learner table
-
-    return make_learner(config)
-
-
 def load_run(run_dir: str | Path, checkpoint: str | int = "latest") -> LoadedRun:
     """The run's config and its `latest`, `best` (mean success, then return) or given-update
     checkpoint, restored read-only."""
@@ -66,7 +61,7 @@ def load_run(run_dir: str | Path, checkpoint: str | int = "latest") -> LoadedRun
     try:
         preset, config, _ = folder.read_config()
         config.validate()
-        learner = _learner(config)
+        learner = make_learner(config)
     except ValueError as e:
         raise RunFolderError(f"run_dir: {folder.config_path} cannot be used ({e})") from e
     if not folder.checkpoints_path.is_dir():

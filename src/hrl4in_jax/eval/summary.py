@@ -10,6 +10,8 @@ Conventions (one seed's records, leaves `[N, ...]`, numpy):
 - `option_length` = Σ length / Σ options and `subgoal_success` = Σ reached / Σ options: means
   over options; NaN for flat policies, which have none.
 - `selector_usage`: the fraction of all steps taken under each selector.
+- `time_to/<name>` (from `first/<name>` records): the mean step count at which the metric first
+  became true, over the episodes where it did, and `reached/<name>` the share of those episodes.
 """
 
 from __future__ import annotations
@@ -18,8 +20,6 @@ import math
 from typing import Any
 
 import numpy as np
-
-from hrl4in_jax.envs.toy import layout
 
 Z_95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 FULL_BODY_ENERGY = 2.0  # the paper's symbolic energy of a step with base and arm
@@ -72,6 +72,13 @@ def summarize(
     }
     if "sum/collision" in records:
         summary["collision_steps"] = float(np.mean(records["sum/collision"]))
+    for key in records:
+        if key.startswith("first/"):
+            name, first = key.removeprefix("first/"), np.asarray(records[key])
+            happened = first > 0
+            mean_first = float(first[happened].mean()) if happened.any() else math.nan
+            summary[f"time_to/{name}"] = mean_first
+            summary[f"reached/{name}"] = float(happened.mean()) if n else math.nan
     if optimal_length is not None:
         optimal = np.asarray(optimal_length, np.int64)
         summary["optimal_length"] = float(optimal.mean())
@@ -82,22 +89,3 @@ def summarize(
 def seed_records(records: dict[str, np.ndarray], seed: int) -> dict[str, np.ndarray]:
     """One seed's records from records stacked over seeds (leaves `[S, N, ...]`)."""
     return {k: v[seed] for k, v in records.items()}
-
-
-def selector_usage_by_cell(records: dict[str, np.ndarray], num_selectors: int = 3) -> np.ndarray:
-    """Toy: for every grid cell, the probability of each selector over the steps taken from it.
-
-    Needs trajectory records (`traj/row`, `traj/col`, `traj/selector`), with any leading axes
-    (episodes, seeds). Cells never stepped from are NaN.  # [E, 11, 11]
-    """
-    selector = np.asarray(records["traj/selector"])  # [..., T]
-    t = selector.shape[-1]
-    row = np.asarray(records["traj/row"])[..., :t].ravel()
-    col = np.asarray(records["traj/col"])[..., :t].ravel()
-    selector = selector.ravel()
-    live = selector >= 0
-    counts = np.zeros((num_selectors, layout.SIZE, layout.SIZE), np.int64)
-    np.add.at(counts, (selector[live], row[live], col[live]), 1)
-    total = counts.sum(axis=0, keepdims=True)
-    with np.errstate(invalid="ignore"):
-        return np.where(total > 0, counts / np.maximum(total, 1), np.nan)

@@ -1,7 +1,8 @@
-"""What every learner gives the run layer: pure `init` and `update` functions of one seed.
+"""What every learner gives the run layer and the evaluator.
 
-The run layer vmaps them over seeds, jits `run_updates` once for a chunk of K updates, and does
-logging and checkpointing between chunks; nothing inside reaches the host.
+The run layer vmaps a `Learner`'s pure `init` and `update` over seeds, jits `run_updates` once
+for a chunk of K updates, and does logging and checkpointing between chunks; nothing inside
+reaches the host. The evaluator runs a learner's `EvalPolicy` (see `eval.episodes`).
 """
 
 from __future__ import annotations
@@ -10,8 +11,12 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import jax
+import jax.numpy as jnp
+
+from hrl4in_jax.envs.core import State
 
 Metrics = dict[str, jax.Array]
+Info = dict[str, jax.Array]
 
 
 def nothing_env_batched(state: Any) -> Any:
@@ -46,3 +51,34 @@ def run_updates(learner: Learner, train_state: Any, num_updates: int) -> tuple[A
         return learner.update(state)
 
     return jax.lax.scan(body, train_state, None, length=num_updates)
+
+
+class EvalPolicy(NamedTuple):
+    """A policy as the evaluator runs it, three pure functions over a batch `[N]` of envs:
+    `init(params, first) -> carry`; `act(params, carry, state, key) -> (carry, action, info)`;
+    `observe(params, carry, next_state) -> (carry, info)`.
+
+    `params` is the traced part (one seed's network parameters; the evaluation vmaps over
+    seeds). `act`'s info holds per env the embodiment `selector` in use, the option's absolute
+    `subgoal` (`[N, 0]` without options) and whether an option starts here (`decision`);
+    `observe`'s whether the option ended (`option_end`) and reached its subgoal (`reached`).
+    """
+
+    init: Callable[[Any, State], Any]
+    act: Callable[[Any, Any, State, jax.Array], tuple[Any, jax.Array, Info]]
+    observe: Callable[[Any, Any, State], tuple[Any, Info]]
+
+
+def whole_body_info(num_envs: int, full_body: int) -> Info:
+    """`act`'s info of a policy without options that always uses the whole body."""
+    return {
+        "selector": jnp.full((num_envs,), full_body, jnp.int32),
+        "subgoal": jnp.zeros((num_envs, 0), jnp.float32),
+        "decision": jnp.zeros((num_envs,), bool),
+    }
+
+
+def no_options(params: Any, carry: Any, state: State) -> tuple[Any, Info]:
+    """`observe` of a policy without options: no option ever ends."""
+    none = jnp.zeros_like(state.terminated)
+    return carry, {"option_end": none, "reached": none}

@@ -1,44 +1,26 @@
 """Builds what a learner needs from the configs: the wrapped env and the matching network.
 
-Learners see envs only through the core API; this is the one place that knows which env a
-config names. Envs come wrapped `EpisodeStats(AutoReset(env))`; the action head follows the
-env's action spec (MultiDiscrete → one categorical per branch, Box → bounded Gaussian).
+Learners see envs only through the core API and the env registry (`envs.registry`). Envs come
+wrapped `EpisodeStats(AutoReset(env))`; the action head follows the env's action spec
+(MultiDiscrete → one categorical per branch, Box → bounded Gaussian).
 """
 
 from __future__ import annotations
-
-from collections.abc import Callable
 
 import flax.linen as nn
 import numpy as np
 
 from hrl4in_jax.config import EnvConfig, NetworkConfig
-from hrl4in_jax.envs import AutoReset, Box, Env, EpisodeStats, MultiDiscrete
+from hrl4in_jax.envs import AutoReset, Box, Env, EpisodeStats, MultiDiscrete, registry
 from hrl4in_jax.envs.core import ActionSpec
-from hrl4in_jax.envs.toy import ToyEnv
-from hrl4in_jax.envs.toy.nearby import NearbyToyEnv
-from hrl4in_jax.nn.actor_critic import ActorCritic
+from hrl4in_jax.nn.actor_critic import ActorCritic, conv_output_side
 from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead
-
-
-def _toy(config: EnvConfig) -> Env:
-    options = (config.max_steps, config.global_map, config.shaped_reward)
-    if config.start_radius:
-        return NearbyToyEnv(config.start_radius, *options)
-    return ToyEnv(*options)
-
-
-ENV_BUILDERS: dict[str, Callable[[EnvConfig], Env]] = {"toy": _toy}
 
 
 def make_env(config: EnvConfig) -> Env:
     """The unbatched env named by `config`, wrapped for learners (auto-reset, episode stats)."""
-    if config.name not in ENV_BUILDERS:
-        raise ValueError(
-            f"env.name: expected one of {', '.join(ENV_BUILDERS)} (built so far), "
-            f"got {config.name!r}"
-        )
-    return EpisodeStats(AutoReset(ENV_BUILDERS[config.name](config)))
+    entry = registry.entry(config.name)
+    return EpisodeStats(AutoReset(entry.make(config.options)))
 
 
 def action_head(spec: ActionSpec, config: NetworkConfig) -> nn.Module:
@@ -56,6 +38,20 @@ def action_head(spec: ActionSpec, config: NetworkConfig) -> nn.Module:
             min_std=config.action_std_min,
         )
     raise ValueError(f"action_spec: expected MultiDiscrete or Box, got {type(spec).__name__}")
+
+
+def check_encoder(env: Env, config: NetworkConfig) -> None:
+    """Raises a one-line ValueError when a spatial observation is too small for the convs."""
+    for name, box in env.observation_spec.items():
+        if len(box.shape) != 3:
+            continue
+        side = conv_output_side(min(box.shape[:2]), config.conv_kernels, config.conv_strides)
+        if side < 1:
+            raise ValueError(
+                f"network.conv_kernels: the {box.shape[0]}×{box.shape[1]} observation "
+                f"{name!r} shrinks to nothing under kernels {tuple(config.conv_kernels)} and "
+                f"strides {tuple(config.conv_strides)}; use smaller kernels or strides"
+            )
 
 
 def make_network(spec: ActionSpec, config: NetworkConfig) -> ActorCritic:

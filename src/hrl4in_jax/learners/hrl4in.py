@@ -16,9 +16,10 @@ from flax import struct
 
 from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.envs.core import SubgoalSpace
-from hrl4in_jax.learners.api import Learner, Metrics, env_batched_fields
-from hrl4in_jax.learners.env_factory import actor_critic, make_env, make_network
+from hrl4in_jax.learners.api import EvalPolicy, Learner, Metrics, env_batched_fields
+from hrl4in_jax.learners.env_factory import actor_critic, check_encoder, make_env, make_network
 from hrl4in_jax.learners.ppo import all_finite, episode_metrics
+from hrl4in_jax.learners.registry import LearnerEntry
 from hrl4in_jax.nn.actor_critic import ActorCritic
 from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead, ProductHead, with_std_scale
 from hrl4in_jax.rl import options as opts
@@ -27,6 +28,7 @@ from hrl4in_jax.rl.hrl_rollout import (
     HRLCarry,
     HRLSetup,
     HRLTransition,
+    act_hrl,
     collect_hrl,
     ll_observation,
 )
@@ -49,7 +51,7 @@ class HRLTrainState:
 
 def make_hl_network(space: SubgoalSpace, config: TrainConfig) -> ActorCritic:
     """The HL actor-critic: a bounded Gaussian relative subgoal (+ the selector categorical)."""
-    hrl, net = config.hrl, config.network
+    hrl, net = config.hrl.with_defaults(space.defaults), config.network
     subgoal = GaussianHead(
         dim=space.dim,
         mid=0.0,
@@ -64,13 +66,21 @@ def make_hl_network(space: SubgoalSpace, config: TrainConfig) -> ActorCritic:
 
 def make_setup(config: TrainConfig) -> HRLSetup:
     """The static pieces of the two-level rollout for `config`: env, subgoal space, networks."""
-    hrl = config.hrl
     env = make_env(config.env)
-    space = env.unwrapped.subgoal_space
-    if len(hrl.subgoal_init_std) != space.dim:
+    check_encoder(env, config.network)
+    space = getattr(env.unwrapped, "subgoal_space", None)
+    if space is None:
+        raise ValueError(f"algo: env {config.env.name!r} has no subgoal space for hrl4in")
+    hrl = config.hrl.with_defaults(space.defaults)
+    for name in ("subgoal_init_std", "subgoal_min_std"):
+        if len(getattr(hrl, name)) != space.dim:
+            raise ValueError(
+                f"hrl.{name}: expected {space.dim} values for env {config.env.name!r}, "
+                f"got {len(getattr(hrl, name))}"
+            )
+    if hrl.intrinsic == "original" and space.potential is None:
         raise ValueError(
-            f"hrl.subgoal_init_std: expected {space.dim} values for env {config.env.name!r}, "
-            f"got {len(hrl.subgoal_init_std)}"
+            f"hrl.intrinsic: env {config.env.name!r} has no 'original' LL potential; use 'paper'"
         )
     return HRLSetup(
         env=env,
@@ -103,8 +113,7 @@ def make_train(config: TrainConfig) -> Learner:
         start = jnp.ones((num_envs,), bool)
         options = opts.no_options(num_envs, space.dim)
         hl_params = setup.hl_model.init(hl_key, hidden, env_state.obs, start)
-        x = space.achieved(env_state.obs)
-        ll_obs = ll_observation(env_state.obs, opts.ll_inputs(space, options, x))
+        ll_obs = ll_observation(env_state.obs, opts.ll_inputs(space, options, env_state.obs))
         ll_params = setup.ll_model.init(ll_key, hidden, ll_obs, start)
         carry = HRLCarry(env_state, hidden, hidden, start, options, sample_key)
         return HRLTrainState(
@@ -148,8 +157,7 @@ def make_train(config: TrainConfig) -> Learner:
     def _update_ll(ts, start, carry, traj, key):
         """The LL's PPO update: GAE with option ends terminal, then its epochs."""
         ppo = config.ppo
-        x = space.achieved(carry.env_state.obs)
-        extra = opts.ll_inputs(space, carry.options, x)
+        extra = opts.ll_inputs(space, carry.options, carry.env_state.obs)
         _, _, last_value = setup.ll_model.apply(
             ts.ll_params,
             carry.ll_hidden,
@@ -270,3 +278,48 @@ def _metrics(
     finite = all_finite((ll_sgd, hl_sgd, ts.hl_params, ts.ll_params))
     metrics["nonfinite"] = jnp.logical_not(finite).astype(jnp.int32)
     return metrics
+
+
+def eval_policy(config: TrainConfig, greedy: bool, full_body: int) -> EvalPolicy:
+    """HRL4IN's two levels for the evaluator; `params` is `(hl_params, ll_params)`."""
+    setup = make_setup(config)
+    space = setup.space
+
+    def init(params, first):
+        n = first.reward.shape[0]
+        hidden = setup.ll_model.initial_hidden(n)
+        start = jnp.ones((n,), bool)
+        options = opts.no_options(n, space.dim)
+        return HRLCarry(None, hidden, hidden, start, options, None)  # env state: the loop's
+
+    def act_fn(params, carry, state, key):
+        hl_key, ll_key = jax.random.split(key)
+        a = act_hrl(setup, *params, carry.replace(env_state=state), hl_key, ll_key, greedy)
+        carry = carry.replace(
+            ll_hidden=a.ll_hidden,
+            hl_hidden=a.hl_hidden,
+            episode_start=jnp.zeros_like(carry.episode_start),
+            options=a.options,
+        )
+        info = {
+            "selector": a.options.selector,
+            "subgoal": a.options.subgoal_abs,
+            "decision": a.decision,
+        }
+        return carry, a.env_action, info
+
+    def observe(params, carry, state):
+        x_next = space.achieved(state.obs)
+        options, ended, reached = opts.advance(
+            space, carry.options, x_next, state.done, setup.option_len
+        )
+        return carry.replace(options=options), {"option_end": ended, "reached": reached}
+
+    return EvalPolicy(init=init, act=act_fn, observe=observe)
+
+
+ENTRY = LearnerEntry(
+    make_train=make_train,
+    eval_policy=eval_policy,
+    policy_params=lambda ts: (ts.hl_params, ts.ll_params),
+)

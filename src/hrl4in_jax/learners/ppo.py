@@ -15,12 +15,21 @@ from flax import struct
 
 from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.envs.core import State
-from hrl4in_jax.learners.api import Learner, Metrics, env_batched_fields, run_updates
-from hrl4in_jax.learners.env_factory import make_env, make_network
+from hrl4in_jax.learners.api import (
+    EvalPolicy,
+    Learner,
+    Metrics,
+    env_batched_fields,
+    no_options,
+    run_updates,
+    whole_body_info,
+)
+from hrl4in_jax.learners.env_factory import check_encoder, make_env, make_network
+from hrl4in_jax.learners.registry import LearnerEntry
 from hrl4in_jax.rl.gae import gae
 from hrl4in_jax.rl.learner_update import Sequences, ppo_learner_update, sgd_summary
 from hrl4in_jax.rl.ppo_update import make_optimizer
-from hrl4in_jax.rl.rollout import RolloutCarry, Transition, collect
+from hrl4in_jax.rl.rollout import RolloutCarry, Transition, act, collect
 
 
 @struct.dataclass
@@ -59,6 +68,7 @@ def make_train(config: TrainConfig) -> Learner:
     config.validate()
     ppo = config.ppo
     env = make_env(config.env)
+    check_encoder(env, config.network)
     model = make_network(env.action_spec, config.network)
     optimizer = make_optimizer(ppo.max_grad_norm)
     num_envs, num_steps, num_updates = config.num_envs, config.num_steps, config.num_updates
@@ -160,3 +170,25 @@ def train(config: TrainConfig, key: jax.Array) -> tuple[PPOTrainState, Metrics]:
         return run_updates(learner, learner.init(k), config.num_updates)
 
     return run(key)
+
+
+def eval_policy(config: TrainConfig, greedy: bool, full_body: int) -> EvalPolicy:
+    """The trained flat policy for the evaluator; its `params` are the network parameters."""
+    model = make_network(make_env(config.env).action_spec, config.network)
+
+    def init(params, first):
+        n = first.reward.shape[0]
+        return model.initial_hidden(n), jnp.ones((n,), bool)
+
+    def act_fn(params, carry, state, key):
+        hidden, reset = carry
+        hidden, _, _, action = act(model, params, hidden, state.obs, reset, key, greedy)
+        info = whole_body_info(state.reward.shape[0], full_body)
+        return (hidden, jnp.zeros_like(reset)), action, info
+
+    return EvalPolicy(init=init, act=act_fn, observe=no_options)
+
+
+ENTRY = LearnerEntry(
+    make_train=make_train, eval_policy=eval_policy, policy_params=lambda ts: ts.params
+)

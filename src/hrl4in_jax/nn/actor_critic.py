@@ -1,9 +1,10 @@
 """The recurrent actor-critic of each level: encoders → GRU → value head and action head.
 
 Vector observations (rank 1 per env) are concatenated → Dense + ReLU; each spatial observation
-(rank 3 per env, HWC) → 3 convs + Dense + ReLU; all features concatenated → GRU → a linear
-value head and the action head. The hidden state is zeroed where `reset` is true *before* the
-step: `reset[t]` says that `obs[t]` is the first observation of a new episode (or option).
+(rank 3 per env, HWC; uint8 images scaled from 0…255 to 0…1) → 3 convs + Dense + ReLU; all
+features concatenated → GRU → a linear value head and the action head. The hidden state is
+zeroed where `reset` is true *before* the step: `reset[t]` says that `obs[t]` is the first
+observation of a new episode (or option).
 Orthogonal init with gain 1 everywhere except the action heads (see `heads`).
 """
 
@@ -85,6 +86,22 @@ class SpatialEncoder(nn.Module):
         return nn.relu(_dense(self.hidden_size, "dense")(x))
 
 
+def as_float_image(x: jax.Array) -> jax.Array:
+    """A spatial observation as float32; uint8 images (compact rollout storage) in [0, 1]."""
+    if x.dtype == jnp.uint8:
+        return x.astype(jnp.float32) / 255.0
+    return x.astype(jnp.float32)
+
+
+def conv_output_side(side: int, kernels: tuple[int, ...], strides: tuple[int, ...]) -> int:
+    """The side of a square image after the encoder's VALID convs (< 1: nothing is left)."""
+    for k, s in zip(kernels, strides, strict=True):
+        side = (side - k) // s + 1
+        if side < 1:
+            return side
+    return side
+
+
 def _per_entry(encoder: nn.Module, x: jax.Array) -> jax.Array:
     """`encoder` (on `[B', ...]`) over every entry of `x [T, B, ...]` → `[T, B, F]`.
 
@@ -142,7 +159,7 @@ class ActorCritic(nn.Module):
                 self.conv_strides,
                 name=f"spatial_encoder_{k}",
             )
-            features.append(_per_entry(encoder, obs[k].astype(jnp.float32)))
+            features.append(_per_entry(encoder, as_float_image(obs[k])))
         x = jnp.concatenate(features, axis=-1)  # [T, B, F]
         gru = GRU(self.gru_size, self.gru_unroll, self.reset_span, name="gru")
         hidden, out = gru(hidden, x, reset, keep, steps)  # out [T, B, G]

@@ -126,7 +126,7 @@ def act_hrl(
     hl_action = choose(hl_dist, hl_key, greedy)
     options = opts.start(space, c.options, x, hl_action[0], hl_selector(setup, hl_action))
 
-    extra = opts.ll_inputs(space, options, x)
+    extra = opts.ll_inputs(space, options, obs)
     ll_hidden, ll_dist, ll_value = setup.ll_model.apply(
         ll_params, c.ll_hidden, ll_observation(obs, extra), decision
     )

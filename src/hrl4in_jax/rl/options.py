@@ -70,11 +70,11 @@ def advance(
     return opt.replace(length=length, need_decision=ended), ended, reached
 
 
-def ll_inputs(space: SubgoalSpace, opt: Options, x: jax.Array) -> dict[str, jax.Array]:
-    """What the LL sees besides the env obs: masked relative subgoal and both masks."""
+def ll_inputs(space: SubgoalSpace, opt: Options, obs: dict[str, jax.Array]) -> dict[str, jax.Array]:
+    """What the LL sees besides the env obs `obs`: masked relative subgoal and both masks."""
     action_mask, subgoal_mask = masks(space, opt.selector)
     return {
-        "subgoal": space.relative(opt.subgoal_abs, x) * subgoal_mask,
+        "subgoal": space.relative(opt.subgoal_abs, obs) * subgoal_mask,
         "subgoal_mask": subgoal_mask,
         "action_mask": action_mask,
     }

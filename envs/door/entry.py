@@ -1,0 +1,36 @@
+"""The door env's registry entry: its constructor, trajectory pose and figures."""
+
+from __future__ import annotations
+
+import jax
+
+from hrl4in_jax.envs.core import Env
+from hrl4in_jax.envs.door.config import DoorConfig
+from hrl4in_jax.envs.registry import EnvEntry
+
+
+def make(config: DoorConfig):
+    from hrl4in_jax.envs.door.env import DoorEnv  # MuJoCo is imported here, on use
+
+    return DoorEnv(
+        depth_resolution=config.depth_resolution,
+        max_steps=config.max_steps,
+        stage_bonus=config.stage_bonus,
+        reward_weights=config.reward_weights,
+    )
+
+
+def pose(env: Env, s) -> dict[str, jax.Array]:
+    """The joint positions, the grasp flag and the task phase (what the figures draw)."""
+    grasp_eq = env.unwrapped.ids.grasp_eq
+    return {"qpos": s.data.qpos, "grasped": s.data.eq_active[grasp_eq], "phase": s.phase}
+
+
+ENTRY = EnvEntry(
+    make=make,
+    pose=pose,
+    cached_reset=True,
+    default_episodes=100,
+    first_true=("grasped", "door_open", "success"),
+    figures="hrl4in_jax.envs.door.figures",
+)

@@ -1,0 +1,139 @@
+"""Both learners on the door env: the env's HRL defaults, the depth encoder, and (in child
+processes, a background job) updates that run, chunked ≡ one at a time, and the CLI round trip
+of a tiny `door-hrl4in` run that `python -m hrl4in_jax.evaluate` reads."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+import background
+import jax
+import numpy as np
+import pytest
+
+from hrl4in_jax.config import EnvConfig, HRLConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.envs.door import interface
+from hrl4in_jax.envs.door.config import DoorConfig
+from hrl4in_jax.learners import hrl4in
+from hrl4in_jax.learners.env_factory import make_env, make_network
+
+TINY = TrainConfig(
+    algo="hrl4in",
+    env=EnvConfig(name="door", door=DoorConfig(max_steps=6, depth_resolution=8)),
+    network=NetworkConfig(
+        hidden_size=8, gru_size=8, conv_features=(4, 4, 4), conv_strides=(1, 1, 1)
+    ),
+    ppo=PPOConfig(num_minibatches=2, update_epochs=1),
+    hrl=HRLConfig(hl=PPOConfig(num_minibatches=2, update_epochs=1), intrinsic="paper"),
+    num_envs=2,
+    num_steps=8,
+    total_env_steps=2 * 8 * 2,
+)
+
+
+def test_hrl4in_takes_the_door_envs_own_defaults():
+    setup = hrl4in.make_setup(TINY)
+    assert setup.option_len == 50 and setup.space is interface.SUBGOAL_SPACE
+    head = setup.hl_model.head.heads[0]
+    np.testing.assert_allclose(head.init_std, np.array([0.6, 0.6, 0.1]) / 4.5, rtol=1e-6)
+    np.testing.assert_allclose(head.min_std, np.full(3, 0.05 / 4.5), rtol=1e-6)
+    assert len(setup.hl_model.head.heads) == 2  # subgoal and the two-way selector
+    no_selector = dataclasses.replace(TINY, hrl=dataclasses.replace(TINY.hrl, use_selector=False))
+    assert len(hrl4in.make_setup(no_selector).hl_model.head.heads) == 1
+
+
+def test_the_original_intrinsic_reward_needs_an_env_potential():
+    bad = dataclasses.replace(TINY, hrl=dataclasses.replace(TINY.hrl, intrinsic="original"))
+    with pytest.raises(ValueError, match="hrl.intrinsic: env 'door' has no 'original'"):
+        hrl4in.make_setup(bad)
+
+
+@pytest.mark.parametrize("depth", [8, None])
+def test_the_depth_encoder_is_there_exactly_with_depth(depth):
+    env_config = EnvConfig(name="door", door=DoorConfig(depth_resolution=depth))
+    env = make_env(env_config)
+    model = make_network(env.action_spec, TINY.network)
+    obs = {k: np.zeros((1, *b.shape), b.dtype) for k, b in env.observation_spec.items()}
+    hidden = model.initial_hidden(1)
+    params = jax.eval_shape(model.init, jax.random.PRNGKey(0), hidden, obs, np.ones(1, bool))
+    encoders = {k for k in params["params"] if k.startswith("spatial_encoder")}
+    assert encoders == ({"spatial_encoder_depth"} if depth else set())
+    if depth:  # 8 → 6 → 4 → 2 pixels of 4 channels into the Dense
+        kernel = params["params"]["spatial_encoder_depth"]["dense"]["kernel"]
+        assert kernel.shape == (2 * 2 * 4, 8)
+
+
+def test_a_depth_image_too_small_for_the_convs_is_one_line():
+    config = dataclasses.replace(
+        TINY, env=EnvConfig(name="door", door=DoorConfig(depth_resolution=6))
+    )
+    with pytest.raises(ValueError, match=r"network.conv_kernels: the 6×6 observation 'depth'"):
+        hrl4in.make_train(config)
+
+
+_LEARNER_CHECKS = """
+import dataclasses, json, sys
+import jax, numpy as np
+from hrl4in_jax.learners.api import run_updates
+from hrl4in_jax.learners.registry import make_learner
+from test_door_learners import TINY
+
+out = {}
+for algo in ("ppo", "hrl4in"):
+    learner = make_learner(dataclasses.replace(TINY, algo=algo))
+    ts = jax.jit(learner.init)(jax.random.PRNGKey(1))
+    step = jax.jit(learner.update)
+    one, m1 = step(ts)
+    two, m2 = step(one)
+    chunk, mc = jax.jit(lambda s: run_updates(learner, s, 2))(ts)
+    same = all(
+        np.array_equal(a, b) for a, b in zip(jax.tree.leaves(two), jax.tree.leaves(chunk))
+    )
+    finite = all(np.all(np.isfinite(np.asarray(v))) for v in m2.values())
+    out[algo] = {"chunk_equals_steps": same, "finite": bool(finite),
+                 "env_steps": int(m2["env_steps"]), "metrics": sorted(m2)}
+print(json.dumps(out))
+"""
+
+
+@background.job
+def door_runs(folder: Path) -> dict:
+    """Learner updates (both algos), then a tiny `door-hrl4in` CLI run and its evaluation."""
+    env = dict(background.package_flags_env(), PYTHONPATH=str(Path(__file__).parent))
+    checks = background.run([sys.executable, "-c", _LEARNER_CHECKS], 600, env=env)
+    if checks.returncode:
+        raise AssertionError(checks.stderr[-3000:])
+    run_dir = folder / "run"
+    train = [sys.executable, "-m", "hrl4in_jax.train", "door-hrl4in", "--num-envs", "4"]
+    train += ["--num-steps", "8", "--total-env-steps", "64", "--env.door.max-steps", "20"]
+    train += ["--run-dir", str(run_dir), "--progress", "off"]
+    trained = background.run(train, 600, env=env)
+    out = folder / "eval.json"
+    evaluate = [sys.executable, "-m", "hrl4in_jax.evaluate", str(run_dir), "--episodes", "3"]
+    evaluated = background.run(evaluate + ["--out", str(out)], 600, env=env)
+    return {
+        "checks": json.loads(checks.stdout.strip().splitlines()[-1]),
+        "train": trained,
+        "evaluate": evaluated,
+        "eval": json.loads(out.read_text()) if out.exists() else None,
+    }
+
+
+def test_door_learners_update_and_the_cli_round_trip():
+    outcome = door_runs.result()
+    for algo, check in outcome["checks"].items():
+        assert check["chunk_equals_steps"] and check["finite"], algo
+        assert check["env_steps"] == 2 * TINY.steps_per_update  # after the second update
+    assert "energy_saving" in outcome["checks"]["hrl4in"]["metrics"]
+    train, evaluate = outcome["train"], outcome["evaluate"]
+    assert train.returncode == 0, train.stderr[-2000:]
+    assert "complete: 64 env steps per seed" in train.stdout
+    assert evaluate.returncode == 0, evaluate.stderr[-2000:]
+    (summary,) = outcome["eval"]["summaries"]
+    assert outcome["eval"]["env"] == "door" and summary["episodes"] == 3
+    for key in ("collision_steps", "time_to/grasped", "time_to/door_open", "time_to/success"):
+        assert key in summary
+    assert set(summary["selector_usage"]) == {"base-only", "base+arm"}
