@@ -261,11 +261,11 @@ BAD_FOLDERS = {
     "missing": (lambda p: shutil.rmtree(p), "does not exist"),
     "no config": (lambda p: (p / "config.yaml").unlink(), "no config.yaml"),
     "corrupt config": (lambda p: (p / "config.yaml").write_text("train: [1, 2"), "config.yaml"),
-    "another env": (
+    "another env": (  # a door config beside the toy run's checkpoints
         lambda p: (p / "config.yaml").write_text(
             (p / "config.yaml").read_text().replace("name: toy", "name: door")
         ),
-        "env.name",
+        "cannot be restored",
     ),
     "no checkpoints": (lambda p: shutil.rmtree(p / "checkpoints"), "no checkpoints"),
     "corrupt checkpoint": (_corrupt_checkpoint, "cannot be restored"),

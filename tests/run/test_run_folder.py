@@ -7,6 +7,7 @@ import dataclasses
 import pytest
 
 from hrl4in_jax.config import NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.presets import PRESETS
 from hrl4in_jax.run import config_io
 from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder, check_resumable
@@ -20,6 +21,14 @@ def test_config_round_trips_through_the_run_folder(tmp_path):
     folder.write_config("toy-ppo", CONFIG, run)
     assert folder.read_config() == ("toy-ppo", CONFIG, run)
     assert isinstance(folder.read_config()[1].network.conv_features, tuple)
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_every_preset_round_trips_through_the_run_folder(tmp_path, name):
+    """Optional tuples and sections (the HRL stds, the door's depth) come back as they were."""
+    folder = RunFolder(tmp_path / "run").create()
+    folder.write_config(name, PRESETS[name].config, RunConfig())
+    assert folder.read_config()[1] == PRESETS[name].config
 
 
 def test_a_folder_holding_a_run_is_not_reused(tmp_path):

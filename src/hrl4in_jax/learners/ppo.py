@@ -46,15 +46,19 @@ class PPOTrainState:
 
 
 def episode_metrics(metrics: dict[str, jax.Array]) -> Metrics:
-    """Count and means of the episodes that finished in a rollout (0 where none did)."""
+    """Count and means of the episodes that finished in a rollout (0 where none did), and as
+    `env/<name>` the mean over all steps of each of the env's own metrics (e.g. the door env's
+    `grasped`: the share of steps spent grasping)."""
     done = metrics["episode_done"].astype(jnp.float32)  # [T, N]
     count = jnp.sum(done)
     mean = lambda x: jnp.sum(x.astype(jnp.float32) * done) / jnp.maximum(count, 1.0)
+    own = {k: v for k, v in metrics.items() if not k.startswith("episode_")}
     return {
         "episodes": count,
         "episode_return": mean(metrics["episode_return"]),
         "episode_length": mean(metrics["episode_length"]),
         "success": mean(metrics["episode_success"]),
+        **{f"env/{k}": jnp.mean(v.astype(jnp.float32)) for k, v in own.items()},
     }
 
 

@@ -60,6 +60,8 @@ def _build(hint: Any, value: Any) -> Any:
         for arg in typing.get_args(hint):
             if dataclasses.is_dataclass(arg) and isinstance(value, dict):
                 return from_dict(arg, value)
+            if typing.get_origin(arg) is tuple and isinstance(value, list):
+                return tuple(value)
     if hint is float and isinstance(value, int) and not isinstance(value, bool):
         return float(value)
     return value
