@@ -40,6 +40,7 @@ from hrl4in_jax.eval import (
     selectors,
     take_seed,
 )
+from hrl4in_jax.eval.summary import seed_records
 from hrl4in_jax.evaluate import table
 
 set_matplotlib_formats("png")  # figures are built without pyplot; show them as PNG
@@ -118,8 +119,10 @@ if run.config.env.name == "toy":
     display(toy_figures.toy_trajectory_phases(toy_records, episode, names))
 
 # %% [markdown]
-# ## Door env: where the selector is used
-# With a door-env run folder: the base positions of 100 episodes, coloured by selector.
+# ## Door env: where the selector is used, and one episode in four phases
+# With a door-env run folder: the base positions of 100 episodes coloured by selector, on the
+# room layout (the paper's scatter), and the first successful episode (else the first) split
+# into approach, grasp and pull, doorway, goal.
 
 # %%
 if DOOR_RUN_DIR is not None:
@@ -128,6 +131,8 @@ if DOOR_RUN_DIR is not None:
         door, GREEDY, episodes=100, seed_index=0, keep_trajectory=True
     )
     print(table(door_summaries, [0]))
-    qpos = door_records["traj/qpos"][0, :, :-1]  # [episodes, T, nq]: the pose before each step
-    door_names, _ = selectors(evaluation_env(door.config))
-    display(plots.selector_scatter(qpos[..., :2], door_records["traj/selector"][0], door_names))
+    door_figures = plots.env_figures("door")
+    one = seed_records(door_records, 0)
+    display(door_figures.selector_scatter(one))
+    solved = np.flatnonzero(one["success"])
+    display(door_figures.phase_trajectory(one, int(solved[0]) if solved.size else 0))

@@ -5,7 +5,7 @@ constants (start, goal, success radius), from the records of `eval.episodes.run_
 trajectory kept: `traj/qpos` `[N, T + 1, nq]`, `traj/phase` `[N, T + 1]`, `traj/selector`,
 `traj/decision` `[N, T]`, `traj/subgoal` `[N, T, 3]` (normalised), `length` `[N]`. Figures are
 `matplotlib.figure.Figure`s built without pyplot, returned and saved to `path` when given; the
-scatter draws on `hrl4in_jax.plots.selector_scatter`. Artists carry a `gid` ("wall", "door",
+scatter draws on `envs.figure_style.selector_scatter`. Artists carry a `gid` ("wall", "door",
 "doorway", "hinge", "start", "goal", "path", "subgoal", "base") for notebooks and tests.
 """
 
@@ -24,15 +24,16 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Polygon, Rectangle
 
-from hrl4in_jax import mjcf, plots
+from hrl4in_jax import mjcf
 from hrl4in_jax.envs.door import constants as C
 from hrl4in_jax.envs.door.ids import DoorIds
-from hrl4in_jax.envs.door.interface import BASE_ARM, BASE_ONLY
+from hrl4in_jax.envs.door.interface import SUBGOAL_SPACE
 from hrl4in_jax.envs.door.rewards import PHASE_OPEN, PHASE_REACH
 from hrl4in_jax.envs.figure_style import SELECTOR_COLORS as STYLE_COLORS
 from hrl4in_jax.envs.figure_style import save
+from hrl4in_jax.envs.figure_style import selector_scatter as scatter
 
-SELECTOR_NAMES = {BASE_ONLY: "base-only", BASE_ARM: "base+arm"}
+SELECTOR_NAMES = dict(enumerate(SUBGOAL_SPACE.selector_names))  # {BASE_ONLY: "base-only", ...}
 SELECTOR_COLORS = {e: STYLE_COLORS[e] for e in SELECTOR_NAMES}
 PANEL_TITLES = ("approach the door", "grasp and pull it open", "pass the doorway", "reach the goal")
 WALL_COLOR, FLOOR_COLOR, DOOR_COLOR, GOAL_COLOR = "#4a4a4a", "#f7f7f2", "#8c5a33", "#2a9d3a"
@@ -126,7 +127,7 @@ def selector_scatter(
     ]
     successes = int(np.sum(records["success"]))
     title = f"{len(selector)} episodes ({successes} successes), {steps} steps"
-    fig = plots.selector_scatter(xy, selector, names, title=title)
+    fig = scatter(xy, selector, names, title=title)
     fig.set_size_inches(6.5, 4.6)
     draw_layout(fig.axes[0], model=model)
     return save(fig, path)

@@ -4,7 +4,7 @@ All figures are `matplotlib.figure.Figure`s built without pyplot (no display nee
 the Agg renderer), returned for notebooks and also saved to `path` when one is given.
 - `learning_curves`: success and return against env steps from `metrics.jsonl`, the mean over
   seeds with a 95 % t-interval band; several runs on one figure for method comparison.
-- `selector_scatter`: top-down points coloured by selector (e.g. the door env's base positions).
+- `selector_scatter` (from `envs.figure_style`): top-down points coloured by selector.
 - `env_figures(name)`: the module with an env's own figures (the toy's heatmap and trajectory
   phases, the door's layout scatter and phase figure), from the env registry.
 """
@@ -15,12 +15,14 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+__all__ = ["env_figures", "learning_curves", "mean_and_band", "seed_curves", "selector_scatter"]
+
 import numpy as np
 from matplotlib.figure import Figure
 from scipy import stats
 
 from hrl4in_jax.envs import registry
-from hrl4in_jax.envs.figure_style import SELECTOR_COLORS, save
+from hrl4in_jax.envs.figure_style import SELECTOR_COLORS, save, selector_scatter
 from hrl4in_jax.run.metrics_log import read_records
 
 
@@ -78,30 +80,4 @@ def learning_curves(
         ax.set_ylabel(metric)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    return save(fig, path)
-
-
-def selector_scatter(
-    xy: np.ndarray,
-    selector: np.ndarray,
-    selector_names: Sequence[str],
-    path: str | Path | None = None,
-    title: str | None = None,
-) -> Figure:
-    """Top-down points coloured by the selector in use there (e.g. the door env's base x, y over
-    100 episodes). `xy` `[..., 2]` and `selector` `[...]` (−1 entries are left out)."""
-    xy = np.asarray(xy).reshape(-1, 2)
-    selector = np.asarray(selector).reshape(-1)
-    fig = Figure(figsize=(4.5, 4), layout="constrained")
-    ax = fig.add_subplot()
-    for e, name in enumerate(selector_names):
-        points = xy[selector == e]
-        color = SELECTOR_COLORS[e % len(SELECTOR_COLORS)]
-        ax.scatter(points[:, 0], points[:, 1], s=4, color=color, label=name, gid=f"selector{e}")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.legend(fontsize=8, markerscale=3)
-    if title:
-        ax.set_title(title, fontsize=9)
     return save(fig, path)
