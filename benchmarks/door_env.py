@@ -4,7 +4,7 @@ Each env step is 0.1 s of world time (all physics substeps). Prints one JSON lin
 measurement. Throughput: `jit(vmap(step))` inside a `lax.scan` of `--steps` steps with random
 commands; compile_s is the first call (trace + compile + one run). `--ablations` profiles the
 physics without depth: the same throughput with the model's solver iterations halved, contact
-dimension 1 (all pairs, or the arm's), the arm's 8 capsule contact pairs removed, contacts off,
+dimension 1 (all pairs, or the arm's), the arm's 21 capsule contact pairs removed, contacts off,
 or every constraint off (what each part of the step costs), each line with the model's contact
 slots and constraint rows and XLA's FLOP and byte count of one `mjx.step` (a while loop's body,
 e.g. one solver iteration, counts once).
@@ -42,7 +42,8 @@ def _load_model() -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_path(str(mjcf.path(C.WORLD_XML)))
 
 
-ARM_PAIR_GEOMS = ("forearm", "wrist")  # the arm's collision capsules, geom1 of each arm pair
+# the arm's collision capsules, geom1 of each arm pair
+ARM_PAIR_GEOMS = ("upper_arm", "forearm", "hand_collision")
 
 
 def _without_arm_pairs() -> mujoco.MjModel:

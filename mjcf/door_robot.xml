@@ -7,6 +7,9 @@
   footprint, one contact per pair, no wheel-floor contacts at all). Wheels are visuals.
   Arm: 5 revolute joints (shoulder yaw, shoulder pitch, elbow, wrist pitch, wrist roll),
   gravity-compensated, velocity servos, with the end-effector site "ee" at the gripper tip.
+  The arm collides through three capsules: "upper_arm", "forearm" and the invisible
+  "hand_collision", one capsule around the wrist and the gripper (on the wrist-roll axis, so the
+  roll leaves it unchanged; a box gripper would cost MJX 4 contacts per pair, a capsule 2).
   Contact pairs are declared in the world file; every geom here has contype=conaffinity=0.
 -->
 <mujoco model="door_robot">
@@ -51,6 +54,8 @@
               <joint name="arm_wrist_pitch" axis="0 1 0" range="-120 120"/>
               <inertial pos="0.05 0 0" mass="0.4" diaginertia="0.0005 0.001 0.001"/>
               <geom name="wrist" class="arm_link" fromto="0 0 0 0.1 0 0" size="0.025"/>
+              <geom name="hand_collision" type="capsule" fromto="0 0 0 0.14 0 0" size="0.04"
+                    rgba="0 0 0 0"/>
               <body name="arm_link5" pos="0.1 0 0" gravcomp="1">
                 <joint name="arm_wrist_roll" axis="1 0 0" range="-170 170"/>
                 <inertial pos="0.03 0 0" mass="0.2" diaginertia="0.0002 0.0002 0.0002"/>

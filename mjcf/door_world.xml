@@ -60,6 +60,12 @@
     </body>
   </worldbody>
 
+  <!-- The pairs that can touch. Base sphere: every wall and the door. Arm (door_robot.xml):
+       upper arm, forearm and hand against the door and the doorway's walls, whose edges can meet
+       a capsule's middle; only the forearm and the hand against the flat outer walls (a segment
+       first enters a flat wall at an end, and the upper arm's outer end is the forearm's inner
+       one; its shoulder end stays behind the base sphere); the three against the base sphere,
+       and the hand against the upper arm when elbow and wrist fold back. -->
   <contact>
     <pair name="base_wall_north" geom1="base_collision" geom2="wall_north"/>
     <pair name="base_wall_south" geom1="base_collision" geom2="wall_south"/>
@@ -68,14 +74,27 @@
     <pair name="base_wall_mid_north" geom1="base_collision" geom2="wall_mid_north"/>
     <pair name="base_wall_mid_south" geom1="base_collision" geom2="wall_mid_south"/>
     <pair name="base_door" geom1="base_collision" geom2="door_panel"/>
+    <pair name="upper_arm_door" geom1="upper_arm" geom2="door_panel"/>
+    <pair name="upper_arm_wall_mid_north" geom1="upper_arm" geom2="wall_mid_north"/>
+    <pair name="upper_arm_wall_mid_south" geom1="upper_arm" geom2="wall_mid_south"/>
+    <pair name="upper_arm_base" geom1="upper_arm" geom2="base_collision"/>
     <pair name="forearm_door" geom1="forearm" geom2="door_panel"/>
-    <pair name="wrist_door" geom1="wrist" geom2="door_panel"/>
     <pair name="forearm_wall_mid_north" geom1="forearm" geom2="wall_mid_north"/>
     <pair name="forearm_wall_mid_south" geom1="forearm" geom2="wall_mid_south"/>
-    <pair name="wrist_wall_mid_north" geom1="wrist" geom2="wall_mid_north"/>
-    <pair name="wrist_wall_mid_south" geom1="wrist" geom2="wall_mid_south"/>
+    <pair name="forearm_wall_north" geom1="forearm" geom2="wall_north"/>
+    <pair name="forearm_wall_south" geom1="forearm" geom2="wall_south"/>
+    <pair name="forearm_wall_west" geom1="forearm" geom2="wall_west"/>
+    <pair name="forearm_wall_east" geom1="forearm" geom2="wall_east"/>
     <pair name="forearm_base" geom1="forearm" geom2="base_collision"/>
-    <pair name="wrist_base" geom1="wrist" geom2="base_collision"/>
+    <pair name="hand_door" geom1="hand_collision" geom2="door_panel"/>
+    <pair name="hand_wall_mid_north" geom1="hand_collision" geom2="wall_mid_north"/>
+    <pair name="hand_wall_mid_south" geom1="hand_collision" geom2="wall_mid_south"/>
+    <pair name="hand_wall_north" geom1="hand_collision" geom2="wall_north"/>
+    <pair name="hand_wall_south" geom1="hand_collision" geom2="wall_south"/>
+    <pair name="hand_wall_west" geom1="hand_collision" geom2="wall_west"/>
+    <pair name="hand_wall_east" geom1="hand_collision" geom2="wall_east"/>
+    <pair name="hand_base" geom1="hand_collision" geom2="base_collision"/>
+    <pair name="hand_upper_arm" geom1="hand_collision" geom2="upper_arm"/>
   </contact>
 
   <equality>

@@ -32,7 +32,7 @@ GRASP_EQ = "grasp"
 HOME_KEY = "home"
 
 # Geoms whose contact with the door panel does not count as a collision while grasping.
-GRASP_GEOMS = ("wrist", "forearm")
+GRASP_GEOMS = ("hand_collision", "forearm")
 DOOR_GEOM = "door_panel"
 # Geom group holding the floor, the walls and the door panel: the only targets of depth rays.
 STATIC_GEOM_GROUP = 1

@@ -32,6 +32,30 @@ def test_only_explicit_pairs_and_no_unsupported_geoms(model):
     assert np.allclose(model.pair_friction[:, 2:], 0.0) and np.all(model.pair_dim == 3)
 
 
+def test_regression_gripper_sank_into_the_door_panel(model):
+    """Only the wrist and forearm collided, so the gripper and its ee site went ~4 cm into the
+    closed door when the arm reached through it; the hand capsule now stops them at its face.
+
+    CPU MuJoCo: the base 0.6 m in front of the door, the arm driven towards pointing straight
+    ahead (through the panel) for 3 s.
+    """
+    ids = DoorIds.resolve(model)
+    d = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, d, ids.home_key)
+    face_x = model.body_pos[ids.door_body][0] - model.geom(C.DOOR_GEOM).size[0]
+    d.qpos[ids.base_qpos] = (face_x - 0.6, 0.35, 0.0)
+    reach = np.array([0.0, -0.6, 0.0, 0.0, 0.0])
+    deepest = -np.inf
+    for _ in range(120):
+        command = np.clip(3.0 * (reach - d.qpos[ids.arm_qpos]), -1.0, 1.0)
+        d.ctrl[ids.arm_act] = command * np.asarray(C.ARM_MAX_RAD_S)
+        mujoco.mj_step(model, d)
+        deepest = max(deepest, d.site_xpos[ids.ee_site][0] - face_x)
+    hand = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "hand_collision")
+    assert any({c.geom1, c.geom2} == {hand, ids.door_geom} for c in d.contact[: d.ncon])
+    assert deepest < 0.005, deepest  # was 0.038
+
+
 def test_door_range_timestep_and_equalities(model):
     ids = DoorIds.resolve(model)
     hinge = model.joint(C.DOOR_JOINT)
