@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import jax
 import jax.numpy as jnp
 import mujoco
@@ -28,13 +30,44 @@ class DoorState:
     potential: jax.Array
 
 
+@struct.dataclass
+class SubstepPeaks:
+    """What the energy and collision terms read from every physics substep of an env step.
+
+    The largest |normalised speed| of each wheel and arm joint after any substep, and whether
+    any substep's contacts counted as a collision, so a step is not judged by its last substep.
+    """
+
+    wheel_speed: jax.Array  # [2]
+    arm_speed: jax.Array  # [5]
+    collided: jax.Array  # bool
+
+    @classmethod
+    def none(cls) -> SubstepPeaks:
+        """The peaks before the first substep."""
+        return cls(
+            wheel_speed=jnp.zeros(2, jnp.float32),
+            arm_speed=jnp.zeros(len(C.ARM_JOINTS), jnp.float32),
+            collided=jnp.zeros((), bool),
+        )
+
+    def merge(self, other: SubstepPeaks) -> SubstepPeaks:
+        return SubstepPeaks(
+            wheel_speed=jnp.maximum(self.wheel_speed, other.wheel_speed),
+            arm_speed=jnp.maximum(self.arm_speed, other.arm_speed),
+            collided=self.collided | other.collided,
+        )
+
+
 class DoorEnv(Env):
     """Drive to a latched pull door, grasp its handle, pull it open and reach the goal room.
 
     Actions are 7 normalised velocity commands in [-1, 1] (2 wheels, 5 arm joints), clipped
     inside jit; `validate`/`checked_step` raise instead. One step is 0.1 s: `substeps` physics
     steps of the model's timestep. `depth_resolution` (None = off; default 16) adds a square
-    ray-cast depth image `obs["depth"]`. `stage_bonus` pays +15 whenever the task phase advances.
+    ray-cast depth image `obs["depth"]`. `stage_bonus` pays +15 whenever the task phase
+    advances. `reward_weights` (a `RewardWeights` or a mapping of term name to weight) weighs
+    the four reward terms; the paper's by default, and the metrics report each term unweighted.
     """
 
     def __init__(
@@ -43,6 +76,7 @@ class DoorEnv(Env):
         max_steps: int = C.MAX_EPISODE_STEPS,
         stage_bonus: bool = False,
         model: mujoco.MjModel | None = None,
+        reward_weights: rewards.RewardWeights | Mapping[str, float] = rewards.PAPER_WEIGHTS,
     ):
         if depth_resolution is not None and depth_resolution < 1:
             raise ValueError(
@@ -65,6 +99,7 @@ class DoorEnv(Env):
         self.depth_resolution = depth_resolution
         self.max_steps = int(max_steps)
         self.stage_bonus = bool(stage_bonus)
+        self.reward_weights = rewards.RewardWeights.of(reward_weights)
         self.ids = DoorIds.resolve(self.model)
         self.mjx_model = mjx.put_model(self.model)
         home = mujoco.MjData(self.model)
@@ -126,20 +161,40 @@ class DoorEnv(Env):
         )
 
     def step(self, state: State, action: jax.Array) -> State:
-        s = state.env_state
+        return self.finish_step(state, *self.physics(state, action))
+
+    def physics(self, state: State, action: jax.Array) -> tuple[mjx.Data, SubstepPeaks]:
+        """The env step's `substeps` MJX steps, and the speed and contact peaks over them."""
         action = jnp.clip(jnp.asarray(action, jnp.float32), -1.0, 1.0)
         wheel_cmd = action[:2] * C.WHEEL_MAX_RAD_S
         arm_cmd = action[2:] * self._arm_max
 
-        def substep(_, d):
+        def substep(_, carry):
+            d, peaks = carry
             base = kinematics.servo_targets(wheel_cmd, d.qpos[self.ids.base_qpos[2]])
             ctrl = d.ctrl.at[self.ids.base_act].set(base).at[self.ids.arm_act].set(arm_cmd)
-            return mjx.step(self.mjx_model, d.replace(ctrl=ctrl))
+            d = mjx.step(self.mjx_model, d.replace(ctrl=ctrl))
+            return d, peaks.merge(self._substep_peaks(d))
 
-        stepped = jax.lax.fori_loop(0, self.substeps, substep, s.data)
-        return self.finish_step(state, stepped)
+        start = (state.env_state.data, SubstepPeaks.none())
+        return jax.lax.fori_loop(0, self.substeps, substep, start)
 
-    def finish_step(self, state: State, stepped: mjx.Data) -> State:
+    def _substep_peaks(self, d: mjx.Data) -> SubstepPeaks:
+        """One substep's |normalised joint speeds| after it and whether its contacts (found at
+        its start pose) count as a collision; the grasp flag is constant within an env step."""
+        yaw = d.qpos[self.ids.base_qpos[2]]
+        wheel = kinematics.wheel_speeds(d.qvel[self.ids.base_qvel], yaw) / C.WHEEL_MAX_RAD_S
+        contact = d._impl.contact
+        collided = rewards.collision(
+            contact.dist, self._is_grasp_contact(contact.geom), d.eq_active[self.ids.grasp_eq]
+        )
+        return SubstepPeaks(
+            wheel_speed=jnp.abs(wheel),
+            arm_speed=jnp.abs(d.qvel[self.ids.arm_qvel] / self._arm_max),
+            collided=collided,
+        )
+
+    def finish_step(self, state: State, stepped: mjx.Data, peaks: SubstepPeaks) -> State:
         """Everything after the physics: blow-up guard, grasp and latch, reward, obs, flags."""
         s = state.env_state
         finite = jnp.all(jnp.isfinite(stepped.qpos)) & jnp.all(jnp.isfinite(stepped.qvel))
@@ -148,25 +203,17 @@ class DoorEnv(Env):
         ee = d.site_xpos[self.ids.ee_site]
         handle = d.site_xpos[self.ids.handle_site]
         door_angle = d.qpos[self.ids.door_qpos]
-        grasped_now = d.eq_active[self.ids.grasp_eq]
-        contact = d._impl.contact
-        is_grasp_contact = self._is_grasp_contact(contact.geom)
-        collided = rewards.collision(contact.dist, is_grasp_contact, grasped_now)
+        collided = peaks.collided & finite
         d = d.replace(eq_active=grasp.update(self.ids, d.eq_active, ee, handle, door_angle))
         grasped = d.eq_active[self.ids.grasp_eq]
 
         phase = rewards.phase(door_angle, grasped, s.phase)
         potential = self._potential(d, phase)
-        base_xy = d.qpos[self.ids.base_qpos[:2]]
-        yaw = d.qpos[self.ids.base_qpos[2]]
         terms = rewards.reward_terms(
-            base_xy=base_xy,
-            wheel_speed_norm=kinematics.wheel_speeds(d.qvel[self.ids.base_qvel], yaw)
-            / C.WHEEL_MAX_RAD_S,
-            arm_speed_norm=d.qvel[self.ids.arm_qvel] / self._arm_max,
-            contact_dist=contact.dist,
-            is_grasp_contact=is_grasp_contact,
-            grasped=grasped_now,
+            base_xy=d.qpos[self.ids.base_qpos[:2]],
+            wheel_speed_norm=peaks.wheel_speed,
+            arm_speed_norm=peaks.arm_speed,
+            collided=collided,
             phase_id=phase,
             prev_phase_id=s.phase,
             potential_now=potential,
@@ -185,7 +232,7 @@ class DoorEnv(Env):
         return state.replace(
             env_state=env_state,
             obs=self._observe(d, collided, grasped),
-            reward=rewards.total(terms),
+            reward=rewards.total(terms, self.reward_weights),
             terminated=terminated,
             truncated=truncated,
             metrics=self._metrics(terms, d, collided, grasped, ~finite),
@@ -221,6 +268,7 @@ class DoorEnv(Env):
             collision=collided,
             grasped=grasped,
             door_angle=d.qpos[self.ids.door_qpos],
+            door_open=d.qpos[self.ids.door_qpos] > C.DOOR_OPEN_RAD,
             energy=terms["energy"],
             physics_nonfinite=nonfinite,
         )

@@ -1,10 +1,17 @@
 """The door env's reward terms, each a small function; `reward_terms` returns them as a dict.
 
-r = 30 r_success + 2 r_progress - 0.001 r_energy - 0.01 r_collision (+ an optional stage bonus).
-Progress is a potential difference within the current phase: 1 reach the handle, 2 open the door
-while grasping, 3 drive to the goal. When the phase changes the step pays no progress, and the
-new phase's potential becomes the reference, so no spurious jump is paid.
+r = 30 r_success + 2 r_progress - 0.001 r_energy - 0.01 r_collision (+ an optional stage bonus),
+the weights configurable (`RewardWeights`) so that an ablation can zero a term. Progress is a
+potential difference within the current phase: 1 reach the handle, 2 open the door while
+grasping, 3 drive to the goal. When the phase changes the step pays no progress, and the new
+phase's potential becomes the reference, so no spurious jump is paid.
 """
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
 
 import jax
 import jax.numpy as jnp
@@ -12,6 +19,37 @@ import jax.numpy as jnp
 from hrl4in_jax.envs.door import constants as C
 
 PHASE_REACH, PHASE_OPEN, PHASE_DRIVE = 1, 2, 3
+
+
+@dataclasses.dataclass(frozen=True)
+class RewardWeights:
+    """The four terms' weights, signed as they enter the reward; the paper's by default."""
+
+    success: float = C.REWARD_WEIGHTS["success"]
+    progress: float = C.REWARD_WEIGHTS["progress"]
+    energy: float = C.REWARD_WEIGHTS["energy"]
+    collision: float = C.REWARD_WEIGHTS["collision"]
+
+    def __post_init__(self):
+        for name, value in dataclasses.asdict(self).items():
+            if not math.isfinite(value):
+                raise ValueError(f"reward_weights.{name}: expected a finite number, got {value}")
+
+    @classmethod
+    def of(cls, weights: RewardWeights | Mapping[str, float]) -> RewardWeights:
+        """`weights` itself, or built from a mapping of term name to weight (others default)."""
+        if isinstance(weights, RewardWeights):
+            return weights
+        unknown = sorted(set(weights) - set(C.REWARD_WEIGHTS))
+        if unknown:
+            raise ValueError(
+                f"reward_weights: expected names among {', '.join(C.REWARD_WEIGHTS)}, "
+                f"got {', '.join(unknown)}"
+            )
+        return cls(**{name: float(value) for name, value in weights.items()})
+
+
+PAPER_WEIGHTS = RewardWeights()
 
 
 def phase(door_angle: jax.Array, grasped: jax.Array, prev_phase_id=PHASE_REACH) -> jax.Array:
@@ -62,7 +100,7 @@ def energy(wheel_speed_norm: jax.Array, arm_speed_norm: jax.Array) -> jax.Array:
 def collision(contact_dist: jax.Array, is_grasp_contact: jax.Array, grasped) -> jax.Array:
     """1 when any checked pair penetrates, except grasping-arm-door contacts while grasping.
 
-    The MJCF only checks robot-wall, robot-door and arm-base pairs (the planar base has no
+    The MJCF only checks robot-wall, robot-door and arm-self pairs (the planar base has no
     wheel-floor contacts), so every other penetrating contact is a collision.
     """
     counts = (contact_dist < 0.0) & ~(is_grasp_contact & grasped)
@@ -74,27 +112,30 @@ def reward_terms(
     base_xy,
     wheel_speed_norm,
     arm_speed_norm,
-    contact_dist,
-    is_grasp_contact,
-    grasped,
+    collided,
     phase_id,
     prev_phase_id,
     potential_now,
     prev_potential,
     stage_bonus: bool = False,
 ) -> dict[str, jax.Array]:
-    """Every unweighted term as float32; `stage` is 0 unless `stage_bonus` is on."""
+    """Every unweighted term as float32; `stage` is 0 unless `stage_bonus` is on.
+
+    The env passes each joint's largest |normalised speed| and whether any contact counted over
+    all of a step's physics substeps, so a fast or colliding substep is not missed.
+    """
     advanced = (phase_id > prev_phase_id) & stage_bonus
     return {
         "success": success(base_xy).astype(jnp.float32),
         "progress": progress(phase_id, prev_phase_id, potential_now, prev_potential),
         "energy": energy(wheel_speed_norm, arm_speed_norm),
-        "collision": collision(contact_dist, is_grasp_contact, grasped).astype(jnp.float32),
+        "collision": jnp.asarray(collided).astype(jnp.float32),
         "stage": advanced.astype(jnp.float32),
     }
 
 
-def total(terms: dict[str, jax.Array]) -> jax.Array:
-    """The weighted sum of the terms (the stage indicator pays `STAGE_BONUS`)."""
-    weights = dict(C.REWARD_WEIGHTS, stage=C.STAGE_BONUS)
-    return sum(weights[name] * value for name, value in terms.items())
+def total(terms: dict[str, jax.Array], weights: RewardWeights = PAPER_WEIGHTS) -> jax.Array:
+    """The weighted sum of the terms; the stage indicator pays `STAGE_BONUS` whatever the
+    weights (the authors' w_success / 2 at the paper's weights), so zeroing success leaves it."""
+    weight = dict(dataclasses.asdict(weights), stage=C.STAGE_BONUS)
+    return sum(weight[name] * value for name, value in terms.items())

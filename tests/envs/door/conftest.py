@@ -21,6 +21,11 @@ def door_step(door_env):
 
 
 @pytest.fixture(scope="session")
+def door_physics(door_env):
+    return jax.jit(door_env.physics)
+
+
+@pytest.fixture(scope="session")
 def door_reset_to(door_env):
     return jax.jit(door_env.reset_to)
 

@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from hrl4in_jax.envs.door import DoorEnv, observations
 from hrl4in_jax.envs.door import constants as C
 from hrl4in_jax.envs.door import expert as expert_lib
 
@@ -52,19 +53,79 @@ def test_mjx_matches_cpu_mujoco(door_env, door_reset_to, door_step):
     assert moved > 0.1  # the comparison exercised real motion
 
 
-def test_finish_step_without_jit_equals_the_jitted_step(door_env, door_reset_to, door_step):
+def test_finish_step_without_jit_equals_the_jitted_step(
+    door_env, door_reset_to, door_step, door_physics
+):
     """The env's own logic run eagerly on the jitted step's physics gives the jitted result.
 
     (Running mjx.step itself without jit takes minutes on CPU, so only it stays compiled.)
     """
     state = door_reset_to(jnp.float32(1.0), jax.random.PRNGKey(1))
-    jitted = door_step(state, jnp.asarray(_smooth_actions(1)[0]))
-    eager = door_env.finish_step(state, jitted.env_state.data)  # no grasp change: same data
+    action = jnp.asarray(_smooth_actions(1)[0])
+    jitted = door_step(state, action)
+    eager = door_env.finish_step(state, *door_physics(state, action))
     chex.assert_trees_all_close(
         (eager.obs, eager.metrics, eager.reward, eager.terminated, eager.env_state),
         (jitted.obs, jitted.metrics, jitted.reward, jitted.terminated, jitted.env_state),
         atol=1e-6,
     )
+
+
+def test_reward_weights_weigh_the_unweighted_metrics(door_env, door_reset_to, door_physics):
+    """An ablation's weights change the reward only; the metrics keep every term unweighted."""
+    weights = {"success": 0.0, "progress": 5.0, "energy": -1.0, "collision": 0.0}
+    ablated = DoorEnv(depth_resolution=None, model=door_env.model, reward_weights=weights)
+    state = door_reset_to(jnp.float32(0.5), jax.random.PRNGKey(10))
+    physics = door_physics(state, jnp.full(7, 0.8, jnp.float32))
+    paper, out = door_env.finish_step(state, *physics), ablated.finish_step(state, *physics)
+    chex.assert_trees_all_close(out.metrics, paper.metrics)
+    terms = {name: float(out.metrics[f"reward_{name}"]) for name in weights}
+    assert terms["energy"] == 2.0 and terms["progress"] != 0.0
+    assert float(out.reward) == pytest.approx(sum(weights[n] * terms[n] for n in weights))
+    assert float(paper.reward) == pytest.approx(2.0 * terms["progress"] - 0.002)
+
+
+def test_energy_and_collision_count_every_substep(door_env, door_reset_to, door_step, door_physics):
+    """Regression: energy and collision were read after the last of the 4 substeps only.
+
+    The base starts 4 mm into the west wall, sliding away at 0.25 m/s with the shoulder turning
+    at full speed, under zero commands: only the first substep sees the contact and both speeds
+    fall below the energy threshold by the last. CPU MuJoCo, substep by substep, is the reference.
+    """
+    ids, model = door_env.ids, door_env.model
+    wall, sphere = model.geom("wall_west"), model.geom("base_collision")
+    x = wall.pos[0] + wall.size[0] + sphere.size[0] - 0.004
+    state = door_reset_to(jnp.float32(0.0), jax.random.PRNGKey(9))  # facing away, +x
+    d = state.env_state.data
+    d = d.replace(
+        qpos=d.qpos.at[ids.base_qpos[0]].set(x),
+        qvel=d.qvel.at[ids.base_qvel[0]].set(0.25).at[ids.arm_qvel[0]].set(C.ARM_MAX_RAD_S[0]),
+    )
+    state = state.replace(env_state=state.env_state.replace(data=d))
+
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:] = np.asarray(d.qpos), np.asarray(d.qvel)
+    wheel, arm, collided = [], [], []
+    for _ in range(door_env.substeps):  # zero commands: every servo target is 0
+        mujoco.mj_step(model, data)
+        collided.append(bool(np.any(data.contact.dist[: data.ncon] < 0.0)))
+        vx, vy, yaw_rate = data.qvel[ids.base_qvel]
+        yaw = data.qpos[ids.base_qpos[2]]
+        forward, half_track = vx * np.cos(yaw) + vy * np.sin(yaw), yaw_rate * C.AXLE_TRACK_M / 2
+        wheel_rad_s = np.array([forward - half_track, forward + half_track]) / C.WHEEL_RADIUS_M
+        wheel.append(np.abs(wheel_rad_s) / C.WHEEL_MAX_RAD_S)
+        arm.append(np.abs(data.qvel[ids.arm_qvel]) / np.asarray(C.ARM_MAX_RAD_S))
+    assert collided == [True, False, False, False]
+    for speeds in (wheel, arm):  # fast in the first substep, slow after the last
+        assert np.max(speeds[-1]) < C.ENERGY_THRESHOLD < np.max(speeds[0])
+
+    _, peaks = door_physics(state, jnp.zeros(7))
+    np.testing.assert_allclose(peaks.wheel_speed, np.max(wheel, axis=0), atol=1e-4)
+    np.testing.assert_allclose(peaks.arm_speed, np.max(arm, axis=0), atol=1e-4)
+    out = door_step(state, jnp.zeros(7))
+    assert bool(out.metrics["collision"]) and float(out.metrics["reward_collision"]) == 1.0
+    assert float(out.metrics["reward_energy"]) == 2.0
+    assert float(out.obs["state"][observations.STATE_SLICES["collision"]][0]) == 1.0
 
 
 def test_vmap_equals_loop_and_random_rollouts_stay_finite(door_env, door_reset_to, door_step):
@@ -117,6 +178,7 @@ def test_reset_distribution_and_specs(door_env):
     assert bool(d.eq_active[ids.latch_eq]) and not bool(d.eq_active[ids.grasp_eq])
     assert float(d.qpos[ids.door_qpos]) == 0.0
     assert door_env.observation_spec["state"].contains(state.obs["state"])
+    assert not bool(state.metrics["door_open"])
     ee = np.asarray(state.obs["state"][:3]) * C.POSITION_SCALE_M
     np.testing.assert_allclose(ee, np.asarray(d.site_xpos[ids.ee_site]), atol=1e-5)
 
@@ -170,6 +232,7 @@ def test_latch_holds_against_a_shove_and_releases_on_grasp(
     for _ in range(10):
         shoved = door_step(shoved, jnp.zeros(7))
     assert float(shoved.metrics["door_angle"]) < 0.02  # the latch holds
+    assert not bool(shoved.metrics["door_open"])
 
     def grasped(st, ex):
         return bool(st.metrics["grasped"])
@@ -184,5 +247,5 @@ def test_latch_holds_against_a_shove_and_releases_on_grasp(
         return int(ex.phase) == expert_lib.RETRACT
 
     state, ex = _run_until(act, door_step, state, ex, opened, 150)
-    assert float(state.metrics["door_angle"]) > C.DOOR_OPEN_RAD
+    assert float(state.metrics["door_angle"]) > C.DOOR_OPEN_RAD and bool(state.metrics["door_open"])
     assert not bool(state.metrics["grasped"])  # released past 90 degrees

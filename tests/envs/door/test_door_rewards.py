@@ -71,6 +71,20 @@ def test_success_energy_and_weights():
     assert float(rewards.energy(moving, jnp.full(5, -0.2))) == 2.0
     terms = {"success": 1.0, "progress": 0.5, "energy": 2.0, "collision": 1.0, "stage": 1.0}
     assert float(rewards.total(terms)) == pytest.approx(30 + 1 - 0.002 - 0.01 + 15)
+    no_success = rewards.RewardWeights(success=0.0)
+    assert float(rewards.total(terms, no_success)) == pytest.approx(1 - 0.002 - 0.01 + 15)
+
+
+def test_reward_weights_from_a_mapping_and_bad_ones():
+    assert rewards.RewardWeights.of({}) == rewards.PAPER_WEIGHTS
+    assert rewards.RewardWeights(30.0, 2.0, -0.001, -0.01) == rewards.PAPER_WEIGHTS
+    weights = rewards.RewardWeights.of({"energy": 0, "collision": -1})
+    assert (weights.success, weights.energy, weights.collision) == (30.0, 0.0, -1.0)
+    assert rewards.RewardWeights.of(weights) is weights
+    with pytest.raises(ValueError, match="expected names among success, progress, energy"):
+        rewards.RewardWeights.of({"succes": 1.0})
+    with pytest.raises(ValueError, match="reward_weights.progress: expected a finite number"):
+        rewards.RewardWeights(progress=math.inf)
 
 
 def test_collision_excludes_grasp_contacts():
