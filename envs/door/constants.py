@@ -71,6 +71,8 @@ STAGE_BONUS = REWARD_WEIGHTS["success"] / 2.0  # optional, paid when the phase a
 # Observation normalisers.
 POSITION_SCALE_M = 4.5  # one isotropic scale for every position, so distances stay Euclidean
 DEPTH_MAX_M = 5.0
+# Depth is stored as uint8: 0 at the camera to DEPTH_LEVELS at DEPTH_MAX_M or beyond (no hit).
+DEPTH_LEVELS = 255
 # Depth image side (pixels) unless asked otherwise: the cheapest resolution measured on an H100
 # (benchmarks/RESULTS.md, "Door env"); the paper's 64x64 halves the env's throughput.
 DEFAULT_DEPTH_RESOLUTION = 16

@@ -65,7 +65,7 @@ class DoorEnv(Env):
     Actions are 7 normalised velocity commands in [-1, 1] (2 wheels, 5 arm joints), clipped
     inside jit; `validate`/`checked_step` raise instead. One step is 0.1 s: `substeps` physics
     steps of the model's timestep. `depth_resolution` (None = off; default 16) adds a square
-    ray-cast depth image `obs["depth"]`. `stage_bonus` pays +15 whenever the task phase
+    ray-cast depth image `obs["depth"]` (uint8). `stage_bonus` pays +15 whenever the task phase
     advances. `reward_weights` (a `RewardWeights` or a mapping of term name to weight) weighs
     the four reward terms; the paper's by default, and the metrics report each term unweighted.
     """
@@ -117,7 +117,7 @@ class DoorEnv(Env):
         spec = {"state": Box((observations.STATE_SIZE,), jnp.float32, -1.0, 1.0)}
         if self.depth_resolution is not None:
             r = self.depth_resolution
-            spec["depth"] = Box((r, r, 1), jnp.float32, 0.0, 1.0)
+            spec["depth"] = Box((r, r, 1), jnp.uint8, 0, C.DEPTH_LEVELS)
         return spec
 
     @property

@@ -1,4 +1,4 @@
-"""The door env's observations: the normalised state vector and the ray-cast depth image."""
+"""The door env's observations: the normalised state vector and the uint8 ray-cast depth image."""
 
 from __future__ import annotations
 
@@ -92,13 +92,16 @@ def camera_rays(resolution: int, fovy_deg: float) -> np.ndarray:
 def depth_image(
     scene: raycast.StaticScene, d: mjx.Data, ids: DoorIds, rays_cam: np.ndarray, resolution: int
 ) -> jax.Array:
-    """Ray-cast distances from the base camera to the walls, door and floor; in [0, 1] of 5 m.
+    """Ray-cast distances from the base camera to the walls, door and floor, as uint8.
 
-    Only the static scene's geoms (group `STATIC_GEOM_GROUP`) are hit; no hit reads as 1.
+    Distances are clipped at `DEPTH_MAX_M` and quantised to 0..`DEPTH_LEVELS` (2 cm a level), a
+    quarter of float32's bytes in stored rollouts; the network scales them back to [0, 1]. Only
+    the static scene's geoms (group `STATIC_GEOM_GROUP`) are hit; no hit reads as the maximum.
     """
     origin = d.cam_xpos[ids.camera]
     dirs = rays_cam @ d.cam_xmat[ids.camera].T  # [H*W, 3] world frame
     dist = raycast.ray_distances(scene, d.geom_xpos, d.geom_xmat, origin, dirs)
     dist = jnp.where(dist < 0.0, C.DEPTH_MAX_M, jnp.minimum(dist, C.DEPTH_MAX_M))
     depth = jnp.nan_to_num(dist / C.DEPTH_MAX_M, nan=1.0)
-    return depth.reshape(resolution, resolution, 1).astype(jnp.float32)
+    levels = jnp.round(depth * C.DEPTH_LEVELS).astype(jnp.uint8)
+    return levels.reshape(resolution, resolution, 1)
