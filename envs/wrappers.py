@@ -5,7 +5,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from hrl4in_jax.envs.core import State, Wrapper
+from hrl4in_jax.envs.core import Env, State, Wrapper
 
 
 def _select(done: jax.Array, on_done, otherwise):
@@ -25,28 +25,59 @@ class AutoReset(Wrapper):
     `reward`, `terminated`, `truncated` and `metrics` still describe the step that ended the
     episode, and `info["final_obs"]` holds its (pre-reset) observation.
 
-    Every step resets from `info["key"]` (under vmap both branches are computed anyway) and
-    carries on with the key that reset stores, so every env's `reset` must store in `info["key"]`
-    a key split from its input, never the input itself. The key chain thus advances by the
-    reset's one split per step; a second split here would cost a fifth of the toy env's step.
+    By default every step resets from `info["key"]` (under vmap both branches are computed
+    anyway) and carries on with the key that reset stores, so every env's `reset` must store in
+    `info["key"]` a key split from its input, never the input itself. The key chain thus advances
+    by the reset's one split per step; a second split here would cost a fifth of the toy env's
+    step. `refresh` is then the identity.
+
+    With `cached=True`, for envs whose reset costs about a step (the door: kinematics and a
+    depth ray cast), a start prepared ahead waits in `info["next_start"]` and a done step swaps
+    its `env_state` and `obs` in (a select; no reset in the step). `refresh(state)` prepares a
+    fresh one from the key chain; learners call it, vmapped, once per rollout, outside the step
+    scan. Between refreshes an env whose episodes end twice restarts both from the same prepared
+    start. Wrappers outside this one pass `refresh` through (`Wrapper` delegates it).
     """
+
+    def __init__(self, env: Env, cached: bool = False):
+        super().__init__(env)
+        self.cached = bool(cached)
 
     def reset(self, key: jax.Array) -> State:
         state = self.env.reset(key)
         info = dict(state.info, final_obs=state.obs)
+        return self.refresh(state.replace(info=info))
+
+    def refresh(self, state: State) -> State:
+        """One unbatched env's state with a new prepared start (cached mode), else itself."""
+        if not self.cached:
+            return state
+        start = self._reset_from(state.info["key"])
+        info = dict(state.info, key=start.info["key"], next_start=start.replace(info={}))
         return state.replace(info=info)
 
     def step(self, state: State, action: jax.Array) -> State:
-        inner = state.replace(info={k: v for k, v in state.info.items() if k != "final_obs"})
+        ours = ("final_obs", "next_start")
+        inner = state.replace(info={k: v for k, v in state.info.items() if k not in ours})
         stepped = self.env.step(inner, action)
-        fresh = self.env.reset(stepped.info["key"])
-        if fresh.info["key"] is stepped.info["key"]:
-            raise ValueError('info["key"]: reset must store a key split from its input, not it')
+        if self.cached:
+            start, key = state.info["next_start"], stepped.info["key"]
+        else:
+            start = self._reset_from(stepped.info["key"])
+            key = start.info["key"]
         done = stepped.done
-        env_state = _select(done, fresh.env_state, stepped.env_state)
-        obs = _select(done, fresh.obs, stepped.obs)
-        info = dict(stepped.info, key=fresh.info["key"], final_obs=stepped.obs)
+        env_state = _select(done, start.env_state, stepped.env_state)
+        obs = _select(done, start.obs, stepped.obs)
+        info = dict(stepped.info, key=key, final_obs=stepped.obs)
+        if self.cached:
+            info["next_start"] = start
         return stepped.replace(env_state=env_state, obs=obs, info=info)
+
+    def _reset_from(self, key: jax.Array) -> State:
+        fresh = self.env.reset(key)
+        if fresh.info["key"] is key:
+            raise ValueError('info["key"]: reset must store a key split from its input, not it')
+        return fresh
 
 
 class EpisodeStats(Wrapper):

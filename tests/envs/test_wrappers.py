@@ -1,5 +1,7 @@
 """AutoReset's final observation and key chain, and EpisodeStats' metrics, by hand computation."""
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -104,3 +106,83 @@ def test_episode_stats_of_time_limits_by_hand():
     assert int(second.metrics["episode_length"]) == 4
     assert float(second.metrics["episode_return"]) == 0.0
     assert int(second.env_state.step_count) == 0 and int(states[6].env_state.step_count) == 3
+
+
+def _arrays(tree):
+    """A pytree's leaves as numpy arrays, PRNG keys as their key data."""
+
+    def plain(x):
+        if jnp.issubdtype(x.dtype, jax.dtypes.prng_key):
+            return np.asarray(jax.random.key_data(x))
+        return np.asarray(x)
+
+    return [plain(x) for x in jax.tree.leaves(tree)]
+
+
+def _assert_bitwise_equal(a, b):
+    for got, want in zip(_arrays(a), _arrays(b), strict=True):
+        np.testing.assert_array_equal(got, want)
+
+
+def _old_auto_reset_step(env, state, action):
+    """AutoReset.step before the cached mode existed: the default mode's reference."""
+    inner = state.replace(info={k: v for k, v in state.info.items() if k != "final_obs"})
+    stepped = env.step(inner, action)
+    fresh = env.reset(stepped.info["key"])
+    pick = functools.partial(jax.tree.map, lambda a, b: jnp.where(stepped.done, a, b))
+    return stepped.replace(
+        env_state=pick(fresh.env_state, stepped.env_state),
+        obs=pick(fresh.obs, stepped.obs),
+        info=dict(stepped.info, key=fresh.info["key"], final_obs=stepped.obs),
+    )
+
+
+def test_default_mode_is_bitwise_the_old_auto_reset_and_refresh_is_the_identity():
+    toy = ToyEnv(max_steps=3)  # a truncation every third step
+    env = AutoReset(toy)
+    state = ref = env.reset(jax.random.key(3))
+    assert "next_start" not in state.info and env.refresh(state) is state
+    step, old = jax.jit(env.step), jax.jit(functools.partial(_old_auto_reset_step, toy))
+    for action in jax.random.randint(jax.random.key(4), (10, 2), 0, 4):
+        state, ref = step(state, action), old(ref, action)
+        _assert_bitwise_equal(state, ref)
+
+
+def test_cached_mode_restarts_from_the_prepared_start_and_refresh_advances_the_key():
+    toy = ToyEnv(max_steps=2)  # a truncation every second step
+    env = AutoReset(toy, cached=True)
+    state = env.reset(jax.random.key(6))
+    first = toy.reset(jax.random.key(6))
+    prepared = toy.reset(first.info["key"])  # the reset prepares the next start right away
+    _assert_bitwise_equal(state.obs, first.obs)
+    _assert_bitwise_equal(state.info["next_start"].env_state, prepared.env_state)
+    _assert_bitwise_equal(state.info["key"], prepared.info["key"])
+
+    step = jax.jit(env.step)
+    states = []
+    for action in [TURN_LEFT] * 4:
+        states.append(step(states[-1] if states else state, jnp.asarray(action)))
+    for done in (states[1], states[3]):  # both episodes restart from the same prepared start
+        assert bool(done.truncated)
+        _assert_bitwise_equal(done.env_state, prepared.env_state)
+        _assert_bitwise_equal(done.obs, prepared.obs)
+    turn = jnp.asarray(TURN_LEFT)
+    for done, start in ((states[1], first), (states[3], prepared)):  # each episode's last obs
+        _assert_bitwise_equal(done.info["final_obs"], toy.step(toy.step(start, turn), turn).obs)
+    for s in states:  # steps consume no key
+        _assert_bitwise_equal(s.info["key"], state.info["key"])
+
+    refreshed = jax.jit(env.refresh)(states[3])
+    fresh = toy.reset(state.info["key"])
+    _assert_bitwise_equal(refreshed.info["next_start"].env_state, fresh.env_state)
+    _assert_bitwise_equal(refreshed.info["key"], fresh.info["key"])
+    _assert_bitwise_equal(refreshed.replace(info={}), states[3].replace(info={}))
+
+
+def test_refresh_passes_through_episode_stats():
+    env = EpisodeStats(AutoReset(ToyEnv(), cached=True))
+    state = jax.jit(env.step)(env.reset(jax.random.key(8)), jnp.asarray(FORWARD))
+    refreshed = env.refresh(state)
+    assert float(refreshed.info["running_length"]) == 1
+    assert set(refreshed.info) == set(state.info)
+    assert not np.array_equal(*_arrays((refreshed.info["key"], state.info["key"])))

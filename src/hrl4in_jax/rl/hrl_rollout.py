@@ -151,8 +151,10 @@ def act_hrl(
 def collect_hrl(
     setup: HRLSetup, hl_params: Any, ll_params: Any, carry: HRLCarry, num_steps: int
 ) -> tuple[HRLCarry, HRLTransition]:
-    """`num_steps` steps of the two-level agent in the (AutoReset-wrapped, vmapped) env."""
+    """`num_steps` steps of the two-level agent in the (AutoReset-wrapped, vmapped) env, after
+    the env's `refresh` (a cached auto-reset's fresh starts; otherwise the identity)."""
     env_step = jax.vmap(setup.env.step)
+    carry = carry.replace(env_state=jax.vmap(setup.env.refresh)(carry.env_state))
     space = setup.space
 
     def step(c: HRLCarry, _):

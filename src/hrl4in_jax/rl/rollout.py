@@ -76,9 +76,11 @@ def collect(
     """`num_steps` steps of `env` (an `AutoReset`-wrapped env, vmapped here) under `model`.
 
     With `bootstrap_truncation` the critic also evaluates `info["final_obs"]` every step (one
-    extra forward pass), which GAE uses where an episode was truncated.
+    extra forward pass), which GAE uses where an episode was truncated. The env's `refresh` runs
+    once first (a cached auto-reset's fresh starts; otherwise the identity).
     """
     env_step = jax.vmap(env.step)
+    carry = carry.replace(env_state=jax.vmap(env.refresh)(carry.env_state))
 
     def step(c: RolloutCarry, _):
         key, sample_key = jax.random.split(c.key)
