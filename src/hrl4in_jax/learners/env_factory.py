@@ -1,7 +1,8 @@
 """Builds what a learner needs from the configs: the wrapped env and the matching network.
 
 Learners see envs only through the core API and the env registry (`envs.registry`). Envs come
-wrapped `EpisodeStats(AutoReset(env))`; the action head follows the env's action spec
+wrapped `EpisodeStats(AutoReset(env))`, the auto-reset cached where the registry says so (a
+door reset costs about a step); the action head follows the env's action spec
 (MultiDiscrete → one categorical per branch, Box → bounded Gaussian).
 """
 
@@ -20,7 +21,7 @@ from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead
 def make_env(config: EnvConfig) -> Env:
     """The unbatched env named by `config`, wrapped for learners (auto-reset, episode stats)."""
     entry = registry.entry(config.name)
-    return EpisodeStats(AutoReset(entry.make(config.options)))
+    return EpisodeStats(AutoReset(entry.make(config.options), cached=entry.cached_reset))
 
 
 def action_head(spec: ActionSpec, config: NetworkConfig) -> nn.Module:
