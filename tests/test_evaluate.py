@@ -215,7 +215,8 @@ def test_greedy_evaluation_of_all_starts_is_deterministic(loaded):
     assert a["traj/row"].shape == (NUM_STARTS, CONFIG.env.max_steps + 1)
     assert summary["episodes"] == NUM_STARTS and "length_ratio" in summary
     assert selector_usage_by_cell(a).shape == (3, 11, 11)
-    door = dataclasses.replace(loaded.config, env=EnvConfig(name="door"))
+    hrl = dataclasses.replace(loaded.config.hrl, intrinsic="paper")
+    door = dataclasses.replace(loaded.config, env=EnvConfig(name="door"), hrl=hrl)
     with pytest.raises(ValueError, match="episodes: this env has no fixed set of starts"):
         evaluate_all_starts(door, one_seed, greedy=True)
 
@@ -263,7 +264,10 @@ BAD_FOLDERS = {
     "corrupt config": (lambda p: (p / "config.yaml").write_text("train: [1, 2"), "config.yaml"),
     "another env": (  # a door config beside the toy run's checkpoints
         lambda p: (p / "config.yaml").write_text(
-            (p / "config.yaml").read_text().replace("name: toy", "name: door")
+            (p / "config.yaml")
+            .read_text()
+            .replace("name: toy", "name: door")
+            .replace("intrinsic: original", "intrinsic: paper")
         ),
         "cannot be restored",
     ),

@@ -104,7 +104,8 @@ print(json.dumps(out))
 @background.job
 def door_runs(folder: Path) -> dict:
     """Learner updates (both algos), then a tiny `door-hrl4in` CLI run and its evaluation."""
-    env = dict(background.package_flags_env(), PYTHONPATH=str(Path(__file__).parent))
+    here = Path(__file__).parent  # the child imports TINY from this module
+    env = dict(background.package_flags_env(), PYTHONPATH=f"{here}:{here.parent}")
     checks = background.run([sys.executable, "-c", _LEARNER_CHECKS], 600, env=env)
     if checks.returncode:
         raise AssertionError(checks.stderr[-3000:])

@@ -50,6 +50,20 @@ def test_restores_exactly(tmp_path):
     assert ckpt.restore(ABSTRACT)[0] == 7
 
 
+def test_zero_size_arrays_come_back_as_zeros_of_their_shape(tmp_path):
+    """Regression: MJX data holds zero-size arrays (no actuator activations), which orbax
+    refuses to write ("Cannot save arrays with zero size")."""
+    tree = {**state(2.0), "act": jnp.zeros((4, 0), jnp.float32), "none": jnp.zeros((0,), bool)}
+    ckpt = Checkpoints(tmp_path / "ckpt", keep=1)
+    ckpt.save(1, tree, 0.0, 0.0)
+    ckpt.wait()
+    step, restored = ckpt.restore(jax.eval_shape(lambda: tree))
+    assert step == 1 and jax.tree.structure(restored) == jax.tree.structure(tree)
+    for a, b in zip(jax.tree.leaves(restored), jax.tree.leaves(tree), strict=True):
+        assert a.dtype == b.dtype and a.shape == b.shape
+        np.testing.assert_array_equal(a, b)
+
+
 def test_missing_checkpoint_is_a_one_line_error(tmp_path):
     with pytest.raises(CheckpointError, match="^checkpoint: no checkpoint found in") as err:
         Checkpoints(tmp_path / "empty", keep=1).restore(ABSTRACT)

@@ -2,7 +2,9 @@
 
 Each checkpoint is written to a temporary folder and renamed when complete (orbax's atomic save),
 so an interrupted save never replaces a good checkpoint. The last `keep` checkpoints are kept,
-plus the best one by (mean success, mean return) over seeds.
+plus the best one by (mean success, mean return) over seeds. Zero-size arrays (e.g. MJX data of
+a model without actuator activations), which orbax cannot write, are saved as empty nodes and
+restored as zeros of their shape.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import jax
+import jax.numpy as jnp
 import orbax.checkpoint as ocp
 from orbax.checkpoint.checkpoint_managers import AnyPreservationPolicy, BestN, LatestN
 
@@ -64,7 +67,8 @@ class Checkpoints:
     def save(self, step: int, train_state: Any, success: float, ret: float) -> None:
         """Starts an asynchronous save of `train_state` as update `step`, ranked by its scores."""
         scores = {"success": _finite_or_worst(success), "return": _finite_or_worst(ret)}
-        self._manager.save(step, args=ocp.args.StandardSave(train_state), metrics=scores)
+        saved = jax.tree.map(lambda x: None if _empty(x) else x, train_state)
+        self._manager.save(step, args=ocp.args.StandardSave(saved), metrics=scores)
 
     def restore(self, abstract_state: Any, step: int | None = None) -> tuple[int, Any]:
         """`(step, train_state)` of `step` (default: the latest), shaped like `abstract_state`.
@@ -79,15 +83,15 @@ class Checkpoints:
             raise CheckpointError(
                 f"checkpoint: no step {step} in {self.directory}; saved steps are {steps}"
             )
-        target = jax.tree.map(_placed, abstract_state)
+        target = jax.tree.map(lambda x: None if _empty(x) else _placed(x), abstract_state)
         try:
-            state = self._manager.restore(step, args=ocp.args.StandardRestore(target))
+            restored = self._manager.restore(step, args=ocp.args.StandardRestore(target))
         except Exception as e:  # orbax raises many types for unreadable or mismatched data
             raise CheckpointError(
                 f"checkpoint: step {step} in {self.directory} cannot be restored "
                 f"({_reason(e)}); saved steps are {steps}"
             ) from e
-        return step, state
+        return step, _with_empty(abstract_state, restored)
 
     def wait(self) -> None:
         """Blocks until pending saves are on disk."""
@@ -115,3 +119,18 @@ def _placed(leaf: Any) -> jax.ShapeDtypeStruct:
     if sharding is None:
         sharding = jax.sharding.SingleDeviceSharding(jax.devices()[0])
     return jax.ShapeDtypeStruct(leaf.shape, leaf.dtype, sharding=sharding)
+
+
+def _empty(leaf: Any) -> bool:
+    return 0 in leaf.shape
+
+
+def _with_empty(abstract_state: Any, restored: Any) -> Any:
+    """`restored` with zeros of the abstract shape (and placement) where it holds empty nodes."""
+    leaves, treedef = jax.tree.flatten(abstract_state)
+    got = jax.tree.leaves(restored, is_leaf=lambda x: x is None)
+    filled = [
+        jnp.zeros(a.shape, a.dtype, device=_placed(a).sharding) if g is None else g
+        for a, g in zip(leaves, got, strict=True)
+    ]
+    return jax.tree.unflatten(treedef, filled)
