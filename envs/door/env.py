@@ -12,9 +12,9 @@ from flax import struct
 from mujoco import mjx
 
 from hrl4in_jax import mjcf
-from hrl4in_jax.envs.core import Box, Env, State
+from hrl4in_jax.envs.core import Box, Env, State, SubgoalSpace
 from hrl4in_jax.envs.door import constants as C
-from hrl4in_jax.envs.door import grasp, kinematics, observations, raycast, rewards
+from hrl4in_jax.envs.door import grasp, interface, kinematics, observations, raycast, rewards
 from hrl4in_jax.envs.door.ids import DoorIds
 
 NUM_ACTIONS = 7  # left wheel, right wheel, 5 arm joints
@@ -123,6 +123,11 @@ class DoorEnv(Env):
     @property
     def action_spec(self) -> Box:
         return Box((NUM_ACTIONS,), jnp.float32, -1.0, 1.0)
+
+    @property
+    def subgoal_space(self) -> SubgoalSpace:
+        """HRL4IN's subgoal space (the end-effector xyz) and embodiment masks."""
+        return interface.SUBGOAL_SPACE
 
     def reset(self, key: jax.Array) -> State:
         key, yaw_key = jax.random.split(key)
