@@ -53,6 +53,7 @@ def test_constraint_shape_counts_the_rows_the_pairs_make():
     built = BENCH["constraint_shape"](changed("as built"))
     base_only = BENCH["constraint_shape"](changed("arm contact pairs removed"))
     # 10 rows without contacts (latch 1, grasp connect 3, 6 joint limits), then 4 pyramidal rows
-    # per condim-3 contact.
-    assert built == {"contact_slots": 21, "constraint_rows": 10 + 4 * 21}
+    # per condim-3 contact: 7 sphere-box base pairs of 1 contact; the arm's 17 capsule-box pairs
+    # of 2 and 4 capsule-sphere or capsule-capsule pairs of 1 (door env v2).
+    assert built == {"contact_slots": 45, "constraint_rows": 10 + 4 * 45}
     assert base_only == {"contact_slots": 7, "constraint_rows": 10 + 4 * 7}
