@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
+import yaml
 
 from hrl4in_jax.config import NetworkConfig, PPOConfig, TrainConfig
 from hrl4in_jax.presets import PRESETS
@@ -29,6 +30,17 @@ def test_every_preset_round_trips_through_the_run_folder(tmp_path, name):
     folder = RunFolder(tmp_path / "run").create()
     folder.write_config(name, PRESETS[name].config, RunConfig())
     assert folder.read_config()[1] == PRESETS[name].config
+
+
+def test_a_config_saved_with_the_flat_env_section_still_reads(tmp_path):
+    folder = RunFolder(tmp_path / "run").create()
+    folder.write_config("toy-hrl4in-quick", PRESETS["toy-hrl4in-quick"].config, RunConfig())
+    data = yaml.safe_load(folder.config_path.read_text())
+    env = data["train"]["env"]
+    env.update(env.pop("toy"))  # the toy's options directly under env, no door section
+    del env["door"]
+    folder.config_path.write_text(yaml.safe_dump(data))
+    assert folder.read_config()[1] == PRESETS["toy-hrl4in-quick"].config
 
 
 def test_a_folder_holding_a_run_is_not_reused(tmp_path):

@@ -59,7 +59,7 @@ class RunFolder:
             raise ValueError(f"resume: {self.config_path} not found; is {self.path} a run folder?")
         try:
             data = yaml.safe_load(self.config_path.read_text())
-            train = config_io.from_dict(TrainConfig, data["train"])
+            train = config_io.from_dict(TrainConfig, _with_env_sections(data["train"]))
             run = config_io.from_dict(RunConfig, data["run"])
             return str(data["preset"]), train, run
         except (yaml.YAMLError, KeyError, TypeError, ValueError) as e:
@@ -68,6 +68,20 @@ class RunFolder:
 
     def write_summary(self, summary: dict[str, Any]) -> None:
         write_atomic(self.summary_path, json.dumps(summary, indent=2) + "\n")
+
+
+_FLAT_TOY_FIELDS = ("max_steps", "global_map", "shaped_reward", "start_radius")
+
+
+def _with_env_sections(train: dict[str, Any]) -> dict[str, Any]:
+    """A saved train config with the toy's options in `env.toy`: run folders written before
+    each env had its own section kept them directly in `env`."""
+    env = dict(train.get("env", {}))
+    flat = {k: env.pop(k) for k in _FLAT_TOY_FIELDS if k in env}
+    if not flat:
+        return train
+    env["toy"] = {**env.get("toy", {}), **flat}
+    return {**train, "env": env}
 
 
 def write_atomic(path: Path, text: str) -> None:
