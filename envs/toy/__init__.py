@@ -1,7 +1,25 @@
-"""The Interactive ToyEnv: the paper's 11×11 two-room grid with a sliding door."""
+"""The Interactive ToyEnv: the paper's 11×11 two-room grid with a sliding door.
 
-from hrl4in_jax.envs.toy.env import ToyEnv
-from hrl4in_jax.envs.toy.rules import ToyState
-from hrl4in_jax.envs.toy.starts import all_starts, make_state, start_from_index
+The env and its start helpers are imported on first use, so that reading the config (`config`)
+touches no JAX device (a multi-process run must initialise `jax.distributed` first).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_LAZY = {
+    "ToyEnv": "env",
+    "ToyState": "rules",
+    "all_starts": "starts",
+    "make_state": "starts",
+    "start_from_index": "starts",
+}
 
 __all__ = ["ToyEnv", "ToyState", "all_starts", "make_state", "start_from_index"]
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        return getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -182,7 +182,7 @@ TOY_PRESETS: dict[str, Preset] = {
     # 1e-4 instead: 1.26×/1.23×, greedy 1.06×/1.05×, but the HL degenerates to base+arm ≈ 100 %
     # with 1–6 % subgoal success.
     "toy-hrl4in-gpu": Preset(
-        "HRL4IN on the toy env, small GRU, shaped reward, 64 envs × 128 (session 6's GPU run)",
+        "HRL4IN on the toy env, small GRU, shaped reward, 64 envs × 128, 2000 updates",
         _HRL4IN_GPU,
     ),
     # toy-hrl4in-gpu with the HL subgoal std decayed linearly to 0.25× the authors' floor by the
