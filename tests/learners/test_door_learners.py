@@ -1,6 +1,6 @@
 """Both learners on the door env: the env's HRL defaults, the depth encoder, and (in child
-processes, a background job) updates that run, chunked ≡ one at a time, and the CLI round trip
-of a tiny `door-hrl4in` run that `python -m hrl4in_jax.evaluate` reads."""
+processes, a background job) a flat PPO update and the CLI round trip of a tiny `door-hrl4in`
+run (its updates, checkpoint and summary) that `python -m hrl4in_jax.evaluate` reads."""
 
 from __future__ import annotations
 
@@ -19,6 +19,7 @@ from hrl4in_jax.envs.door import interface
 from hrl4in_jax.envs.door.config import DoorConfig
 from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.env_factory import make_env, make_network
+from hrl4in_jax.run.metrics_log import read_records
 
 TINY = TrainConfig(
     algo="hrl4in",
@@ -74,39 +75,27 @@ def test_a_depth_image_too_small_for_the_convs_is_one_line():
         hrl4in.make_train(config)
 
 
-_LEARNER_CHECKS = """
-import dataclasses, json, sys
+_PPO_UPDATE = """
+import dataclasses, json
 import jax, numpy as np
 from hrl4in_jax.learners.api import run_updates
 from hrl4in_jax.learners.registry import make_learner
 from test_door_learners import TINY
 
-out = {}
-for algo in ("ppo", "hrl4in"):
-    learner = make_learner(dataclasses.replace(TINY, algo=algo))
-    ts = jax.jit(learner.init)(jax.random.PRNGKey(1))
-    chunk, metrics = jax.jit(lambda s: run_updates(learner, s, 2))(ts)
-    m2 = {k: v[-1] for k, v in metrics.items()}
-    same = None
-    if algo == "hrl4in":  # the two-level update's chunk ≡ its updates one at a time
-        step = jax.jit(learner.update)
-        two = step(step(ts)[0])[0]
-        same = all(
-            np.array_equal(a, b) for a, b in zip(jax.tree.leaves(two), jax.tree.leaves(chunk))
-        )
-    finite = all(np.all(np.isfinite(np.asarray(v))) for v in m2.values())
-    out[algo] = {"chunk_equals_steps": same, "finite": bool(finite),
-                 "env_steps": int(m2["env_steps"]), "metrics": sorted(m2)}
-print(json.dumps(out))
+learner = make_learner(dataclasses.replace(TINY, algo="ppo"))
+state, metrics = jax.jit(lambda k: run_updates(learner, learner.init(k), 1))(jax.random.PRNGKey(1))
+finite = all(np.all(np.isfinite(np.asarray(v))) for v in metrics.values())
+print(json.dumps({"finite": bool(finite), "env_steps": int(metrics["env_steps"][-1])}))
 """
 
 
 @background.job
 def door_runs(folder: Path) -> dict:
-    """Learner updates (both algos), then a tiny `door-hrl4in` CLI run and its evaluation."""
+    """A flat PPO update, then a tiny `door-hrl4in` CLI run and its evaluation. (That a chunk
+    of updates equals the updates one at a time holds whatever the env; the toy tests it.)"""
     here = Path(__file__).parent  # the child imports TINY from this module
     env = dict(background.package_flags_env(), PYTHONPATH=f"{here}:{here.parent}")
-    checks = background.run([sys.executable, "-c", _LEARNER_CHECKS], 600, env=env)
+    checks = background.run([sys.executable, "-c", _PPO_UPDATE], 600, env=env)
     if checks.returncode:
         raise AssertionError(checks.stderr[-3000:])
     run_dir = folder / "run"
@@ -123,19 +112,21 @@ def door_runs(folder: Path) -> dict:
         "train": trained,
         "evaluate": evaluated,
         "eval": json.loads(out.read_text()) if out.exists() else None,
+        "log": read_records(run_dir / "metrics.jsonl") if trained.returncode == 0 else [],
     }
 
 
 def test_door_learners_update_and_the_cli_round_trip():
     outcome = door_runs.result()
-    assert outcome["checks"]["hrl4in"]["chunk_equals_steps"]
-    for algo, check in outcome["checks"].items():
-        assert check["finite"], algo
-        assert check["env_steps"] == 2 * TINY.steps_per_update  # after the second update
-    assert "energy_saving" in outcome["checks"]["hrl4in"]["metrics"]
+    ppo = outcome["checks"]
+    assert ppo["finite"] and ppo["env_steps"] == TINY.steps_per_update
     train, evaluate = outcome["train"], outcome["evaluate"]
     assert train.returncode == 0, train.stderr[-2000:]
     assert "complete: 64 env steps per seed" in train.stdout
+    last = outcome["log"][-1]
+    assert last["update"] == 2 and {"energy_saving", "env/grasped", "selector/base-only"} <= set(
+        last
+    )
     assert evaluate.returncode == 0, evaluate.stderr[-2000:]
     (summary,) = outcome["eval"]["summaries"]
     assert outcome["eval"]["env"] == "door" and summary["episodes"] == 3
