@@ -16,13 +16,15 @@ def door_env() -> DoorEnv:
 
 
 @pytest.fixture(scope="session")
-def door_step(door_env):
-    return jax.jit(door_env.step)
+def door_physics(door_env):
+    return jax.jit(door_env.physics)
 
 
 @pytest.fixture(scope="session")
-def door_physics(door_env):
-    return jax.jit(door_env.physics)
+def door_step(door_env, door_physics):
+    """`DoorEnv.step` as its two jitted halves, so that the physics compiles once for both."""
+    finish = jax.jit(door_env.finish_step)
+    return lambda state, action: finish(state, *door_physics(state, action))
 
 
 @pytest.fixture(scope="session")

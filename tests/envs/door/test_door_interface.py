@@ -184,11 +184,11 @@ def test_base_only_commands_reach_the_physics_as_zero_arm_commands(
     door_env, door_reset_to, door_step
 ):
     """Masked random commands: the arm servos get 0 and the arm holds still while the base moves."""
-    state = door_reset_to(jnp.float32(0.0), jax.random.key(0))
+    state = door_reset_to(jnp.float32(0.0), jax.random.PRNGKey(0))
     arm_home = np.asarray(state.env_state.data.qpos[door_env.ids.arm_qpos])
     base_start = np.asarray(state.env_state.data.qpos[door_env.ids.base_qpos])
     mask = jnp.asarray(SPACE.action_masks[interface.BASE_ONLY])
-    for key in jax.random.split(jax.random.key(1), 5):
+    for key in jax.random.split(jax.random.PRNGKey(1), 5):
         action = jax.random.uniform(key, (7,), minval=-1.0, maxval=1.0)
         state = door_step(state, SPACE.mask_action(action, mask))
         d = state.env_state.data
