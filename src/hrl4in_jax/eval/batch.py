@@ -157,7 +157,8 @@ def evaluate_all_starts(
     if optimal is not None:
         records["optimal_length"] = optimal
     names, _ = selectors(evaluation_env(config))
-    return records, summarize(records, names, optimal)
+    stages = registry.entry(config.env.name).first_true
+    return records, summarize(records, names, optimal, stages)
 
 
 def _optimal_lengths(config: TrainConfig, episodes: int | None) -> np.ndarray | None:
@@ -210,5 +211,6 @@ def evaluate_run(
     names, _ = selectors(evaluation_env(config))
     optimal = _optimal_lengths(config, episodes)
     num = records["success"].shape[0]
-    summaries = [summarize(seed_records(records, s), names, optimal) for s in range(num)]
+    one = lambda s: summarize(seed_records(records, s), names, optimal, entry.first_true)
+    summaries = [one(s) for s in range(num)]
     return records, summaries

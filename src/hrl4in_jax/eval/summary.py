@@ -10,8 +10,9 @@ Conventions (one seed's records, leaves `[N, ...]`, numpy):
 - `option_length` = Σ length / Σ options and `subgoal_success` = Σ reached / Σ options: means
   over options; NaN for flat policies, which have none.
 - `selector_usage`: the fraction of all steps taken under each selector.
-- `time_to/<name>` (from `first/<name>` records): the mean step count at which the metric first
-  became true, over the episodes where it did, and `reached/<name>` the share of those episodes.
+- `time_to/<name>` for each of `stages` (from the `first/<name>` records): the mean step count at
+  which the metric first became true, over the episodes where it did, and `reached/<name>` the
+  share of those episodes; in the order of `stages` (the task's).
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ def summarize(
     records: dict[str, np.ndarray],
     selector_names: tuple[str, ...],
     optimal_length: np.ndarray | None = None,
+    stages: tuple[str, ...] = (),
 ) -> dict[str, Any]:
     """The summary of one seed's episodes (see the module docstring for the conventions)."""
     success = np.asarray(records["success"], bool)
@@ -72,13 +74,12 @@ def summarize(
     }
     if "sum/collision" in records:
         summary["collision_steps"] = float(np.mean(records["sum/collision"]))
-    for key in records:
-        if key.startswith("first/"):
-            name, first = key.removeprefix("first/"), np.asarray(records[key])
-            happened = first > 0
-            mean_first = float(first[happened].mean()) if happened.any() else math.nan
-            summary[f"time_to/{name}"] = mean_first
-            summary[f"reached/{name}"] = float(happened.mean()) if n else math.nan
+    for name in stages:
+        first = np.asarray(records[f"first/{name}"])
+        happened = first > 0
+        mean_first = float(first[happened].mean()) if happened.any() else math.nan
+        summary[f"time_to/{name}"] = mean_first
+        summary[f"reached/{name}"] = float(happened.mean()) if n else math.nan
     if optimal_length is not None:
         optimal = np.asarray(optimal_length, np.int64)
         summary["optimal_length"] = float(optimal.mean())

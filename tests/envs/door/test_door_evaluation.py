@@ -54,7 +54,7 @@ run = jax.jit(lambda f: run_episodes(
     energy_per_selector=interface.SUBGOAL_SPACE.energy, first_true=STAGES,
 ))
 records = jax.device_get(run(first))
-summary = summarize(records, interface.SUBGOAL_SPACE.selector_names)
+summary = summarize(records, interface.SUBGOAL_SPACE.selector_names, stages=STAGES)
 plain = {k: np.asarray(v).tolist() for k, v in records.items()}
 print(json.dumps({"reference": reference, "records": plain, "summary": summary}))
 """
