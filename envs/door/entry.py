@@ -30,7 +30,6 @@ ENTRY = EnvEntry(
     make=make,
     pose=pose,
     cached_reset=True,
-    default_episodes=100,
     first_true=("grasped", "door_open", "success"),
     figures="hrl4in_jax.envs.door.figures",
 )
