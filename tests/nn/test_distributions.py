@@ -58,16 +58,19 @@ def test_diag_gaussian_samples_are_unclipped_normals():
     assert x.max() > 1.0  # not clipped to any range
 
 
-def test_product_adds_log_probs_and_averages_entropy_over_all_components():
-    gauss = DiagGaussian(jnp.zeros((2, 4)), jnp.full((2, 4), 0.3))
-    cat = MultiCategorical((jnp.asarray([[0.0, 1.0, 2.0]] * 2),))
+def test_product_adds_log_probs_and_the_parts_entropies():
+    """The authors' HL bonus: the Gaussian's mean over dims plus the selector's entropy."""
+    std = np.asarray([0.3, 0.3, 0.5, 0.5])
+    gauss = DiagGaussian(jnp.zeros((2, 4)), jnp.broadcast_to(jnp.asarray(std), (2, 4)))
+    logits = np.asarray([0.0, 1.0, 2.0])
+    cat = MultiCategorical((jnp.asarray([logits] * 2),))
     dist = Product((gauss, cat))
     action = dist.sample(jax.random.PRNGKey(2))
     np.testing.assert_allclose(
         dist.log_prob(action), gauss.log_prob(action[0]) + cat.log_prob(action[1]), rtol=1e-6
     )
-    want = (4 * gauss.entropy() + cat.entropy()) / 5
-    np.testing.assert_allclose(dist.entropy(), want, rtol=1e-6)
+    want = stats.norm.entropy(0, std).mean() + stats.entropy(special.softmax(logits))
+    np.testing.assert_allclose(dist.entropy(), [want, want], rtol=1e-6)
 
 
 @pytest.mark.parametrize(

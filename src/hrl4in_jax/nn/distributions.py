@@ -3,7 +3,8 @@
 Each distribution is a `flax.struct.dataclass`, so it passes through `jit`, `vmap` and `scan`
 and stacks along time like any array pytree. All share one interface: `sample(key)`,
 `log_prob(action)` (summed over branches / dimensions), `mode()`, `entropy_terms()` (one entropy
-per branch or dimension, last axis) and `entropy()` (their mean, the spec's entropy bonus).
+per branch or dimension, last axis) and `entropy()` (the spec's entropy bonus: their mean, and for
+a product the sum of its parts' means).
 """
 
 from __future__ import annotations
@@ -79,8 +80,9 @@ class DiagGaussian:
 class Product:
     """Independent parts acting together (e.g. the HL's subgoal Gaussian and embodiment choice).
 
-    Actions are tuples with one entry per part; log-probs add up, and the entropy is the mean
-    over every branch and dimension of all parts.
+    Actions are tuples with one entry per part; log-probs add up, and so do the parts' entropies
+    (each its mean over dimensions): the authors' HL bonus, mean-over-dims Gaussian entropy plus
+    the selector's, not one mean over all five components.
     """
 
     parts: tuple
@@ -99,4 +101,4 @@ class Product:
         return jnp.concatenate([p.entropy_terms() for p in self.parts], axis=-1)
 
     def entropy(self) -> jax.Array:
-        return jnp.mean(self.entropy_terms(), axis=-1)
+        return sum(p.entropy() for p in self.parts)
