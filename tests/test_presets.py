@@ -43,10 +43,11 @@ def test_toy_hrl4in_paper_keeps_the_paper_table():
 
 @pytest.mark.parametrize("name", ["toy-hrl4in-quick", "toy-hrl4in-gpu"])
 def test_small_hrl4in_presets_discount_the_hl_per_env_step(name):
-    # With the potential shaping and γ ≈ 1 once per option the HL's value hardly depends on the
+    # With our per-cell shaping and γ ≈ 1 once per option the HL's value hardly depends on the
     # path length; these presets learn short paths only with γ^k per option of k steps.
     config = PRESETS[name].config
-    assert config.env.toy.shaped_reward and config.env.timeout_terminal
+    toy = config.env.toy
+    assert (toy.shaping_per_cell, toy.shaped_reward) == (0.1, False) and config.env.timeout_terminal
     assert (config.hrl.hl_return, config.hrl.hl.gamma, config.hrl.hl.lr) == ("smdp", 0.99, 3e-4)
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib
 
 _LAZY = {
+    "ShapedToyState": "rules",
     "ToyEnv": "env",
     "ToyState": "rules",
     "all_starts": "starts",
@@ -16,7 +17,7 @@ _LAZY = {
     "start_from_index": "starts",
 }
 
-__all__ = ["ToyEnv", "ToyState", "all_starts", "make_state", "start_from_index"]
+__all__ = ["ShapedToyState", "ToyEnv", "ToyState", "all_starts", "make_state", "start_from_index"]
 
 
 def __getattr__(name: str):

@@ -11,20 +11,21 @@ from hrl4in_jax.envs.registry import EnvEntry
 from hrl4in_jax.envs.toy.config import ToyConfig
 from hrl4in_jax.envs.toy.env import ToyEnv
 from hrl4in_jax.envs.toy.nearby import NearbyToyEnv
+from hrl4in_jax.envs.toy.rules import ToyState
 from hrl4in_jax.envs.toy.solver import optimal_steps_per_start
 from hrl4in_jax.envs.toy.starts import all_starts
 
 
 def make(config: ToyConfig) -> ToyEnv:
-    options = (config.max_steps, config.global_map, config.shaped_reward)
+    options = (config.max_steps, config.global_map, config.shaped_reward, config.shaping_per_cell)
     if config.start_radius:
         return NearbyToyEnv(config.start_radius, *options)
     return ToyEnv(*options)
 
 
 def pose(env: Env, s) -> dict[str, jax.Array]:
-    """Every field of the toy's dynamics state (a few ints)."""
-    return {f.name: getattr(s, f.name) for f in dataclasses.fields(s)}
+    """Every field of the toy's dynamics state (a few ints; not a `ShapedToyState`'s φ0)."""
+    return {f.name: getattr(s, f.name) for f in dataclasses.fields(ToyState)}
 
 
 def fixed_starts(env: Env, key: jax.Array) -> State:

@@ -7,11 +7,11 @@ import jax.numpy as jnp
 
 from hrl4in_jax.envs.core import Box, Env, MultiDiscrete, State, SubgoalSpace
 from hrl4in_jax.envs.toy import layout, rules, starts, subgoals
+from hrl4in_jax.envs.toy.config import check_shaping
 from hrl4in_jax.envs.toy.rules import ToyState
 
 ACTION_NVEC = (4, 3)  # (base, arm)
 MAX_STEPS = 500
-SHAPING_PER_CELL = 0.1  # shaped reward per cell (or door state) of progress
 
 
 class ToyEnv(Env):
@@ -19,18 +19,30 @@ class ToyEnv(Env):
 
     Inside jit, out-of-range action components are clipped to their range; `checked_step`
     (or `validate`) raises instead. `global_map=True` adds the paper's 11×11×4 map observation.
-    `shaped_reward=True` adds the potential-based shaping the authors' env offers (off there and
-    here by default): 0.1 per cell or door state of progress along agent→door→target.
+
+    Two potential-based shapings, both off by default (the authors' is off in their released
+    config, `sparse_reward: true`); φ is `rules.potential`, the cells and door states still to
+    go along agent→door→target:
+    - `shaped_reward=True`, the authors' form: (φ_prev − φ_new) / φ0 per step, φ0 the episode's
+      start potential (the env state is then a `ShapedToyState`); 1 in all over a successful
+      episode;
+    - `shaping_per_cell=c > 0`, ours: c per cell or door state of progress, c·(φ_prev − φ_new).
     """
 
     def __init__(
-        self, max_steps: int = MAX_STEPS, global_map: bool = False, shaped_reward: bool = False
+        self,
+        max_steps: int = MAX_STEPS,
+        global_map: bool = False,
+        shaped_reward: bool = False,
+        shaping_per_cell: float = 0.0,
     ):
         if max_steps < 1:
             raise ValueError(f"max_steps: expected a positive integer, got {max_steps}")
+        check_shaping(shaped_reward, shaping_per_cell)
         self.max_steps = int(max_steps)
         self.global_map = bool(global_map)
         self.shaped_reward = bool(shaped_reward)
+        self.shaping_per_cell = float(shaping_per_cell)
 
     @property
     def observation_spec(self) -> dict[str, Box]:
@@ -65,6 +77,8 @@ class ToyEnv(Env):
         """A state at a given start (see `starts.make_state`), e.g. for evaluation over all."""
         zero = jnp.zeros((), jnp.float32)
         false = jnp.zeros((), bool)
+        if self.shaped_reward:
+            start = rules.with_start_potential(start)
         return State(
             env_state=start,
             obs=self.observe(start),
@@ -81,8 +95,9 @@ class ToyEnv(Env):
         truncated = ~success & (s.step_count >= self.max_steps)
         reward = rules.reward(s, action)
         if self.shaped_reward:
-            progress = rules.potential(state.env_state) - rules.potential(s)
-            reward = reward + SHAPING_PER_CELL * progress
+            reward = reward + rules.start_relative_progress(state.env_state, s)
+        if self.shaping_per_cell:
+            reward = reward + self.shaping_per_cell * rules.progress(state.env_state, s)
         return state.replace(
             env_state=s,
             obs=self.observe(s),

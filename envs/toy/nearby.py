@@ -39,10 +39,11 @@ class NearbyToyEnv(ToyEnv):
         max_steps: int = MAX_STEPS,
         global_map: bool = False,
         shaped_reward: bool = False,
+        shaping_per_cell: float = 0.0,
     ):
         if not isinstance(start_radius, int) or start_radius < 1:
             raise ValueError(f"start_radius: expected a positive integer, got {start_radius!r}")
-        super().__init__(max_steps, global_map, shaped_reward)
+        super().__init__(max_steps, global_map, shaped_reward, shaping_per_cell)
         self.start_radius = start_radius
         self._starts = jnp.asarray(nearby_start_table(start_radius))
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 from flax import struct
@@ -28,6 +30,24 @@ class ToyState:
     target_row: jax.Array
     target_col: jax.Array
     step_count: jax.Array
+
+
+@struct.dataclass
+class ShapedToyState(ToyState):
+    """`ToyState` and the episode's start potential φ0 (float32), the state under the authors'
+    shaping; without that shaping the env keeps a plain `ToyState` (its leaves as ever).
+
+    φ0 lives in the dynamics state rather than in `State.info` because the auto-reset wrapper
+    swaps a new episode's `env_state` in but keeps the finished step's `info`.
+    """
+
+    start_potential: jax.Array
+
+
+def with_start_potential(s: ToyState) -> ShapedToyState:
+    """`s` as an episode's start: its fields and φ0 = `potential(s)`."""
+    fields = {f.name: getattr(s, f.name) for f in dataclasses.fields(ToyState)}
+    return ShapedToyState(**fields, start_potential=potential(s))
 
 
 def clip_action(action: jax.Array) -> jax.Array:
@@ -99,6 +119,21 @@ def potential(s: ToyState) -> jax.Array:
     )
     right = l1(s.row, s.col, s.target_row, s.target_col)
     return jnp.where(s.col < layout.WALL_COL, left, right).astype(jnp.float32)
+
+
+def progress(prev: ToyState, s: ToyState) -> jax.Array:
+    """How far the step from `prev` to `s` lowered the potential: cells (or door states), ±."""
+    return potential(prev) - potential(s)
+
+
+def start_relative_progress(prev: ShapedToyState, s: ShapedToyState) -> jax.Array:
+    """The authors' shaping, (φ_prev − φ_new) / φ0: the step's progress as a share of the
+    episode's start potential, so it sums to 1 over a successful episode (φ ends at 0).
+
+    Needs `s.start_potential`. φ0 ≥ 1 at every start a reset samples; for a start placed on
+    the target (φ0 = 0) it divides by 1 where the authors' code would divide by zero.
+    """
+    return progress(prev, s) / jnp.maximum(s.start_potential, 1.0)
 
 
 def _norm_pos(x: jax.Array) -> jax.Array:

@@ -35,7 +35,7 @@ def _with_batch(config: TrainConfig, num_envs: int, num_minibatches: int, **fiel
 
 _HRL4IN_QUICK = TrainConfig(
     algo="hrl4in",
-    env=EnvConfig(timeout_terminal=True, toy=ToyConfig(shaped_reward=True)),
+    env=EnvConfig(timeout_terminal=True, toy=ToyConfig(shaping_per_cell=0.1)),
     network=NetworkConfig(hidden_size=64, gru_size=64),
     ppo=PPOConfig(lr=1e-3, clip_eps=0.1, anneal_clip=True, ent_coef=0.03, num_minibatches=4),
     hrl=HRLConfig(
@@ -145,9 +145,10 @@ TOY_PRESETS: dict[str, Preset] = {
     ),
     # The no-argument default: HRL4IN that learns the full toy task in minutes on a laptop CPU.
     # Small networks, the authors' LL settings, the time limit terminal as in their code, and
-    # their optional potential shaping on: without it the first successes come too rarely for a
-    # CPU-sized run. The HL differs from the authors' (γ 0.999 once per option, lr 1e-5):
-    # - hl_return smdp with γ 0.99 per env step: with potential shaping and γ ≈ 1 per option the
+    # our per-cell shaping (0.1 per cell), not the authors' (Δφ/φ0): without shaping the first
+    # successes come too rarely for a CPU-sized run. The HL differs from the authors' (γ 0.999
+    # once per option, lr 1e-5):
+    # - hl_return smdp with γ 0.99 per env step: with the per-cell shaping and γ ≈ 1 per option the
     #   HL's value is ≈ 10 + 0.1·Φ(s) whatever the path, so short paths earn nothing; γ^k per
     #   option of k steps gives the flat learner's time pressure (γ 0.99 once per option was
     #   worse: a seed collapsed to base-only);
@@ -159,7 +160,7 @@ TOY_PRESETS: dict[str, Preset] = {
     # greedy 1.000/1.000 at 1.11×/1.26×; re-run by experiments/toy_reproduction.py (2 threads,
     # so other bits): 1.000/1.000, best seed 1.27×, greedy 1.06×.
     "toy-hrl4in-quick": Preset(
-        "HRL4IN on the toy env, small GRU, shaped reward; a few minutes on a laptop CPU",
+        "HRL4IN on the toy env, small GRU, our per-cell shaping; a few minutes on a laptop CPU",
         _HRL4IN_QUICK,
     ),
     # The GPU reproduction: 7 seeds vmapped in one program on one GPU in minutes. The learner of
@@ -167,7 +168,8 @@ TOY_PRESETS: dict[str, Preset] = {
     # the authors' toy settings (toy-hrl4in), and why:
     # - GRU 64 / Dense 64 instead of 512 / 256: the task needs no more, and small GRUs are
     #   launch-bound on a GPU, so 7 seeds cost about what one does;
-    # - potential shaping on, as in toy-hrl4in-quick (without it the CPU-scale HL collapsed);
+    # - our per-cell shaping (0.1 per cell), as in toy-hrl4in-quick (without shaping the
+    #   CPU-scale HL collapsed);
     # - 64 envs × 128 steps with minibatches of 8 whole env sequences (the quick preset's
     #   minibatch) instead of 256 × 128: PPO's change per update is bounded, so the number of
     #   updates is what limits learning. At equal env steps (4.2M, 1 seed) 256 envs × 128 in 32
@@ -182,7 +184,7 @@ TOY_PRESETS: dict[str, Preset] = {
     # 1e-4 instead: 1.26×/1.23×, greedy 1.06×/1.05×, but the HL degenerates to base+arm ≈ 100 %
     # with 1–6 % subgoal success.
     "toy-hrl4in-gpu": Preset(
-        "HRL4IN on the toy env, small GRU, shaped reward, 64 envs × 128, 2000 updates",
+        "HRL4IN on the toy env, small GRU, our per-cell shaping, 64 envs × 128, 2000 updates",
         _HRL4IN_GPU,
     ),
     # toy-hrl4in-gpu with the HL subgoal std decayed linearly to 0.25× the authors' floor by the
