@@ -38,9 +38,27 @@ def test_a_config_saved_with_the_flat_env_section_still_reads(tmp_path):
     data = yaml.safe_load(folder.config_path.read_text())
     env = data["train"]["env"]
     env.update(env.pop("toy"))  # the toy's options directly under env, no door section
-    del env["door"]
+    del env["door"], env["shaping_per_cell"]  # then the per-cell shaping was `shaped_reward`
+    env["shaped_reward"] = True
     folder.config_path.write_text(yaml.safe_dump(data))
     assert folder.read_config()[1] == PRESETS["toy-hrl4in-quick"].config
+
+
+def test_a_config_saved_before_the_per_cell_shaping_had_its_name_keeps_its_rewards(tmp_path):
+    """`shaped_reward: true` without a `shaping_per_cell` meant 0.1 per cell, not Δφ/φ0."""
+    folder = RunFolder(tmp_path / "run").create()
+    preset = PRESETS["toy-hrl4in-quick"].config
+    folder.write_config("toy-hrl4in-quick", preset, RunConfig())
+    data = yaml.safe_load(folder.config_path.read_text())
+    toy = data["train"]["env"]["toy"]
+    del toy["shaping_per_cell"]
+    toy["shaped_reward"] = True
+    folder.config_path.write_text(yaml.safe_dump(data))
+    assert folder.read_config()[1] == preset
+    authors = dataclasses.replace(preset.env.toy, shaped_reward=True, shaping_per_cell=0.0)
+    config = dataclasses.replace(preset, env=dataclasses.replace(preset.env, toy=authors))
+    folder.write_config("toy-hrl4in-quick", config, RunConfig())  # today's names: as saved
+    assert folder.read_config()[1] == config
 
 
 def test_a_folder_holding_a_run_is_not_reused(tmp_path):

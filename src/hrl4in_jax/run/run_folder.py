@@ -59,7 +59,8 @@ class RunFolder:
             raise ValueError(f"resume: {self.config_path} not found; is {self.path} a run folder?")
         try:
             data = yaml.safe_load(self.config_path.read_text())
-            train = config_io.from_dict(TrainConfig, _with_env_sections(data["train"]))
+            saved = _with_per_cell_shaping(_with_env_sections(data["train"]))
+            train = config_io.from_dict(TrainConfig, saved)
             run = config_io.from_dict(RunConfig, data["run"])
             return str(data["preset"]), train, run
         except (yaml.YAMLError, KeyError, TypeError, ValueError) as e:
@@ -82,6 +83,20 @@ def _with_env_sections(train: dict[str, Any]) -> dict[str, Any]:
         return train
     env["toy"] = {**env.get("toy", {}), **flat}
     return {**train, "env": env}
+
+
+_OLD_SHAPED_REWARD_PER_CELL = 0.1
+
+
+def _with_per_cell_shaping(train: dict[str, Any]) -> dict[str, Any]:
+    """A saved train config with the toy's shaping under today's names: before
+    `env.toy.shaping_per_cell` existed, `shaped_reward: true` meant our 0.1 per cell of
+    progress, the shaping that name now gives to the authors' form (Δφ/φ0)."""
+    toy = train.get("env", {}).get("toy", {})
+    if "shaping_per_cell" in toy or not toy.get("shaped_reward"):
+        return train
+    toy = {**toy, "shaped_reward": False, "shaping_per_cell": _OLD_SHAPED_REWARD_PER_CELL}
+    return {**train, "env": {**train["env"], "toy": toy}}
 
 
 def write_atomic(path: Path, text: str) -> None:
