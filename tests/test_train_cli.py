@@ -58,6 +58,17 @@ def test_minibatches_must_divide_envs(capsys):
     assert err == "error: ppo.num_minibatches: expected a divisor of num_envs=12, got 8"
 
 
+def test_the_authors_shaping_on_the_default_preset_needs_its_per_cell_shaping_off(capsys):
+    assert train.main(["--env.toy.shaped-reward"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        "error: env.toy.shaping_per_cell: expected 0 while env.toy.shaped_reward (the authors' "
+        "shaping) is on, got 0.1; switch one of the two off"
+    )
+    _, config, _ = train.parse(["--env.toy.shaped-reward", "--env.toy.shaping-per-cell", "0"])
+    assert (config.env.toy.shaped_reward, config.env.toy.shaping_per_cell) == (True, 0.0)
+
+
 def test_a_bad_env_count_is_named_before_what_depends_on_it(capsys):
     assert train.main(["--num-envs", "-3"]) == 2
     err = capsys.readouterr().err.strip()
