@@ -72,12 +72,27 @@ def test_frozen_hl_keeps_params_and_optimizer_state(run):
 
 def test_first_minibatch_replays_the_rollout_exactly(run):
     """At 32 steps the LL replays in chunks (its resets, the option starts, are at most
-    `option_len` apart) and the HL over its packed decisions: both still match the rollout."""
+    `option_len` apart) and the HL over its packed decisions: both still match the rollout.
+    Later HL updates also train options carried in from the last rollout, whose log-probs are
+    the last rollout's (under another subgoal std here), so only the first is exact."""
     *_, metrics = run
     for m in metrics:
         assert m["ratio_dev_first"] == 0.0
-        assert m["hl/ratio_dev_first"] < 1e-5  # the HL Gaussian's mean differs by float ulps
         assert m["nonfinite"] == 0
+    assert metrics[0]["hl/ratio_dev_first"] < 1e-5  # the HL Gaussian's mean differs by ulps
+
+
+def test_carried_options_replay_exactly_from_their_recorded_decision():
+    """With the HL frozen (and no std schedule) every rollout acts with the same HL: the options
+    carried in from the last rollout then replay exactly too, from the recorded HL state."""
+    config = dataclasses.replace(
+        SMALL, hrl=dataclasses.replace(SMALL.hrl, hl_freeze_updates=3, subgoal_std_final=1.0)
+    )
+    learner = hrl4in.make_train(config)
+    ts = jax.jit(learner.init)(jax.random.PRNGKey(4))
+    _, m = jax.jit(lambda s: run_updates(learner, s, 3))(ts)
+    assert np.all(np.asarray(m["hl/carried_options"])[1:] > 0)
+    assert np.all(np.asarray(m["hl/ratio_dev_first"]) < 1e-5)
 
 
 def test_log_probs_are_of_the_unmasked_samples_and_replay_matches(run):

@@ -1,8 +1,10 @@
 """HRL4IN: a high level that sets relative subgoals and an embodiment selector, a masked low
 level rewarded intrinsically, both recurrent PPO learners, in one compiled update.
 
-One update = the two-level rollout scan → LL GAE (option ends terminal) and HL GAE over decision
-steps → PPO epochs for each level. Flat PPO's pieces (networks, loss, epochs, GAE) are reused.
+One update = the two-level rollout scan → LL GAE (option ends terminal) and HL GAE over the
+options that end in the rollout (one carried in from the last rollout included, one still
+running deferred: the authors' asynchronous storage) → PPO epochs for each level. Flat PPO's
+pieces (networks, loss, epochs, GAE) are reused.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from hrl4in_jax.nn.actor_critic import ActorCritic
 from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead, ProductHead, with_std_scale
 from hrl4in_jax.rl import options as opts
 from hrl4in_jax.rl.gae import gae
+from hrl4in_jax.rl.hl_entries import HLRecord, hl_rows, trained_decisions
 from hrl4in_jax.rl.hrl_rollout import (
     HRLCarry,
     HRLSetup,
@@ -115,7 +118,18 @@ def make_train(config: TrainConfig) -> Learner:
         hl_params = setup.hl_model.init(hl_key, hidden, env_state.obs, start)
         ll_obs = ll_observation(env_state.obs, opts.ll_inputs(space, options, env_state.obs))
         ll_params = setup.ll_model.init(ll_key, hidden, ll_obs, start)
-        carry = HRLCarry(env_state, hidden, hidden, start, options, sample_key)
+        _, hl_dist, hl_value = setup.hl_model.apply(hl_params, hidden, env_state.obs, start)
+        zeros = jnp.zeros_like(hl_value)
+        no_record = HLRecord(  # in place of a running option's decision: none is carried yet
+            obs=env_state.obs,
+            hidden=hidden,
+            episode_start=start,
+            action=jax.tree.map(jnp.zeros_like, hl_dist.mode()),
+            log_prob=zeros,
+            value=zeros,
+            reward=zeros,
+        )
+        carry = HRLCarry(env_state, hidden, hidden, start, options, no_record, sample_key)
         return HRLTrainState(
             hl_params=hl_params,
             hl_opt_state=hl_opt.init(hl_params),
@@ -151,6 +165,8 @@ def make_train(config: TrainConfig) -> Learner:
         )
         metrics = _metrics(space, new_ts, traj, ll_sgd, hl_sgd, num_envs * num_steps)
         metrics["hl_frozen"] = frozen.astype(jnp.int32)
+        # the share of envs whose option ran across the rollout's start (trained now if it ended)
+        metrics["hl/carried_options"] = jnp.mean(start.options.need_decision == 0)
         metrics["hl/subgoal_std_scale"] = std_scale
         return new_ts, metrics
 
@@ -198,43 +214,64 @@ def make_train(config: TrainConfig) -> Learner:
         )
 
     def _update_hl(ts, start, carry, traj, key):
-        """The HL's PPO update: GAE over decision steps, then epochs over decision entries."""
+        """The HL's PPO update: GAE over the options that end in this rollout (the one carried
+        in from the last rollout first), then epochs over their decisions."""
         ppo = hrl.hl
         _, _, last_value = setup.hl_model.apply(
             ts.hl_params, carry.hl_hidden, carry.env_state.obs, carry.episode_start
         )
-        advantages, returns = option_gae(
-            traj.decision,
-            traj.reward,
-            traj.terminated,
-            traj.truncated,
-            traj.hl_value,
-            traj.hl_final_value,
-            last_value,
-            ppo.gamma,
-            ppo.gae_lambda,
-            smdp=hrl.hl_return == "smdp",
-            timeout_terminal=config.env.timeout_terminal,
-        )
-        seqs = Sequences(
+        carried = jnp.logical_not(start.options.need_decision)  # an option ran across the start
+        rows = hl_rows(  # [T + 1, N]
+            start.hl_record,
+            carried,
+            start.options.length,
             traj.obs,
             traj.episode_start,
             traj.hl_action,
             traj.hl_log_prob,
             traj.hl_value,
+            traj.decision,
+            traj.reward,
+            traj.terminated,
+            traj.truncated,
+            traj.hl_final_value,
+        )
+        trained = trained_decisions(rows.decision, jnp.logical_not(carry.options.need_decision))
+        advantages, returns = option_gae(
+            rows.decision,
+            rows.reward,
+            rows.terminated,
+            rows.truncated,
+            rows.value,
+            rows.final_value,
+            last_value,
+            ppo.gamma,
+            ppo.gae_lambda,
+            steps=rows.steps,
+            trained=trained,
+            smdp=hrl.hl_return == "smdp",
+            timeout_terminal=config.env.timeout_terminal,
+        )
+        seqs = Sequences(
+            rows.obs,
+            rows.reset,
+            rows.action,
+            rows.log_prob,
+            rows.value,
             advantages,
             returns,
-            mask=traj.decision,
-            keep=traj.decision,
+            mask=trained,
+            keep=trained,
         )
+        hidden0 = jnp.where(carried[:, None], start.hl_record.hidden, start.hl_hidden)
         return ppo_learner_update(
             ppo,
             setup.hl_model,
             hl_opt,
             ts.hl_params,
             ts.hl_opt_state,
-            start.hl_hidden,
-            pack_counted(seqs),  # its replays then run over the decisions only
+            hidden0,
+            pack_counted(seqs),  # its replays then run over the trained decisions only
             key=key,
             update=ts.update,
             num_updates=num_updates,
@@ -245,7 +282,7 @@ def make_train(config: TrainConfig) -> Learner:
 
 def _env_batched(ts: HRLTrainState) -> HRLTrainState:
     """Everything in the rollout carry but its key carries the env batch."""
-    carry = HRLCarry(True, True, True, True, True, False)
+    carry = HRLCarry(True, True, True, True, True, True, False)
     return env_batched_fields(ts, HRLTrainState(False, False, False, False, carry, False))
 
 
@@ -290,7 +327,7 @@ def eval_policy(config: TrainConfig, greedy: bool, full_body: int) -> EvalPolicy
         hidden = setup.ll_model.initial_hidden(n)
         start = jnp.ones((n,), bool)
         options = opts.no_options(n, space.dim)
-        return HRLCarry(None, hidden, hidden, start, options, None)  # env state: the loop's
+        return HRLCarry(None, hidden, hidden, start, options, None, None)  # env state: the loop's
 
     def act_fn(params, carry, state, key):
         hl_key, ll_key = jax.random.split(key)

@@ -4,7 +4,8 @@ Per step: the HL acts on the observation with its own GRU, and its sample is kep
 `jnp.where` only where an option starts (a `decision`); the LL acts on the observation plus the
 masked relative subgoal; the env receives the LL's command with masked components neutralised;
 then the option advances and the LL is paid its intrinsic reward. The HL's GRU state moves only
-at decisions and resets at episode starts; the LL's resets at every option start.
+at decisions and resets at episode starts; the LL's resets at every option start. The running
+option's HL decision rides in the carry (`HLRecord`), for the update in which the option ends.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from flax import struct
 from hrl4in_jax.envs.core import Env, State, SubgoalSpace
 from hrl4in_jax.nn.actor_critic import ActorCritic
 from hrl4in_jax.rl import options as opts
+from hrl4in_jax.rl.hl_entries import HLRecord, record_step
 from hrl4in_jax.rl.intrinsic import intrinsic_reward
 from hrl4in_jax.rl.rollout import choose
 
@@ -31,6 +33,7 @@ class HRLCarry:
     hl_hidden: jax.Array  # [N, G], the HL's state after its last decision
     episode_start: jax.Array  # [N] bool, the current observation starts an episode
     options: opts.Options
+    hl_record: HLRecord | None  # the running option's HL decision (None in evaluation)
     key: jax.Array
 
 
@@ -182,13 +185,24 @@ def collect_hrl(
         else:
             hl_final_value = jnp.zeros_like(a.hl_value)
 
+        hl_log_prob = a.hl_dist.log_prob(a.hl_action)
+        decided = HLRecord(
+            obs=c.env_state.obs,
+            hidden=c.hl_hidden,
+            episode_start=c.episode_start,
+            action=a.hl_action,
+            log_prob=hl_log_prob,
+            value=a.hl_value,
+            reward=jnp.zeros_like(state.reward),
+        )
+        hl_record = record_step(c.hl_record, a.decision, decided, state.reward)
         transition = HRLTransition(
             obs=c.env_state.obs,
             ll_extra=a.ll_extra,
             episode_start=c.episode_start,
             decision=a.decision,
             hl_action=a.hl_action,
-            hl_log_prob=a.hl_dist.log_prob(a.hl_action),
+            hl_log_prob=hl_log_prob,
             hl_value=a.hl_value,
             hl_final_value=hl_final_value,
             ll_action=a.ll_action,
@@ -204,7 +218,7 @@ def collect_hrl(
             truncated=state.truncated,
             metrics=state.metrics,
         )
-        new_carry = HRLCarry(state, a.ll_hidden, a.hl_hidden, state.done, options, key)
+        new_carry = HRLCarry(state, a.ll_hidden, a.hl_hidden, state.done, options, hl_record, key)
         return new_carry, transition
 
     return jax.lax.scan(step, carry, None, length=num_steps)
