@@ -1,18 +1,7 @@
-"""Shared test fixtures and hooks: paths to the shared reference data, and background jobs."""
-
-from pathlib import Path
+"""Shared test hooks: the background jobs some tests read."""
 
 import background
 import pytest
-
-SHARED = Path(__file__).resolve().parents[2] / "shared"
-
-
-@pytest.fixture(scope="session")
-def shared_dir() -> Path:
-    if not SHARED.is_dir():
-        pytest.fail(f"shared/ not found beside the repository at {SHARED}")
-    return SHARED
 
 
 @pytest.hookimpl(trylast=True)  # after -k and -m have deselected

@@ -1,6 +1,7 @@
 """Step-by-step agreement with episodes recorded from the authors' released ToyEnv."""
 
 import json
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -10,16 +11,17 @@ import pytest
 from hrl4in_jax.envs.toy import ToyEnv, make_state
 
 ATOL = 1e-5  # the recorded observations are rounded to 7 decimals
+EPISODES = Path(__file__).resolve().parents[1] / "data" / "toy_reference_episodes.jsonl"
 
 
-def _episodes(shared_dir):
-    with open(shared_dir / "data" / "toy_reference_episodes.jsonl") as f:
+def _episodes():
+    with open(EPISODES) as f:
         return [json.loads(line) for line in f]
 
 
 @pytest.fixture(scope="module")
-def episodes(shared_dir):
-    return _episodes(shared_dir)
+def episodes():
+    return _episodes()
 
 
 def test_reference_episodes_match_step_by_step(episodes):
