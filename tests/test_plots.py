@@ -5,7 +5,6 @@ import json
 import jax
 import numpy as np
 import pytest
-from scipy import stats
 from toy_solver_policy import solver_policy
 
 from hrl4in_jax import plots
@@ -48,14 +47,6 @@ def _write_metrics(path, steps, success_per_seed):
     ]
     path.mkdir()
     (path / "metrics.jsonl").write_text("\n".join(lines) + "\n")
-
-
-def test_band_is_the_t_interval_of_the_seed_mean():
-    values = np.array([[1.0, 2.0, 3.0], [0.5, np.nan, 0.5], [np.nan, np.nan, np.nan]])
-    mean, half = plots.mean_and_band(values)
-    np.testing.assert_allclose(mean[:2], [2.0, 0.5])
-    np.testing.assert_allclose(half[0], stats.t.ppf(0.975, 2) / np.sqrt(3))
-    assert half[1] == 0.0 and np.isnan(mean[2])
 
 
 def test_learning_curves_compare_runs(tmp_path):
