@@ -1,15 +1,20 @@
-"""The paper's ToyEnv result: 7 seeds of HRL4IN and 7 of flat PPO, each group one vmapped program.
+"""The paper's ToyEnv result, like for like: named rows (a preset plus flags), each trained for
+the same env steps per seed, every seed evaluated on all 5184 starts, then one table.
 
-Trains both groups through the trainer (resumable run folders; `--stop-after-updates` time-boxes
-an invocation and the next one resumes), evaluates every seed on all 5184 starts, and writes a
-table (`table.md`, `table.json`) and figures (learning curves with a 95 % band across seeds, the
-best HRL4IN seed's embodiment-usage heatmap and a trajectory with its subgoals) into `--out`:
+Rows: the authors' released configuration (`authors`), the paper-table flat PPO (`ppo`) and
+HRL4IN (`paper`), a ladder that adds one of our changes at a time to the authors'
+configuration (`+smdp` … `+64-envs`), and flat PPO with the reward of the shaped rows. A unit
+of work is one row's seeds `first … first + n − 1`, trained together (vmapped) into their own
+resumable run folder and evaluated into a small JSON file beside the table, so units can run on
+different machines and calls:
 
-    python experiments/toy_reproduction.py                       # train (or resume) + report
-    python experiments/toy_reproduction.py --report-only         # report from existing runs
+    python experiments/toy_reproduction.py --rows authors ppo                 # train + evaluate
+    python experiments/toy_reproduction.py --rows authors --first-seed 3 --num-seeds 1
+    python experiments/toy_reproduction.py --rows authors ppo --report-only   # table, figures
 
 A seed counts as solved when its policy succeeds from at least `--solved-threshold` of the 5184
-starts (stochastic policy, as trained).
+starts (stochastic policy, as trained). Across seeds the table gives the interquartile mean with
+a 95 % bootstrap interval (`hrl4in_jax.eval.aggregates`).
 """
 
 from __future__ import annotations
@@ -28,28 +33,78 @@ import tyro
 from hrl4in_jax import plots
 from hrl4in_jax import train as trainer
 from hrl4in_jax.envs.toy import figures as toy_figures
+from hrl4in_jax.envs.toy import layout
 from hrl4in_jax.envs.toy.subgoals import SELECTOR_NAMES
+from hrl4in_jax.eval.aggregates import bootstrap_interval, iqm
 from hrl4in_jax.eval.batch import evaluate_run
 from hrl4in_jax.eval.run_loading import load_run
 from hrl4in_jax.eval.summary import seed_records
+from hrl4in_jax.run.metrics_log import read_records
 
 RESULTS = Path(__file__).resolve().parent / "results" / "toy"
-FOLDERS = {"HRL4IN": "hrl4in", "flat PPO": "ppo"}  # run folder per method
+ENV_STEPS = 20_971_520  # per seed: 640 updates of 256 × 128, 2560 of 32 × 256 or 64 × 128
+BASE_ONLY = SELECTOR_NAMES.index("base-only")
+
+
+@dataclasses.dataclass(frozen=True)
+class Row:
+    """One table row: a learner (`method`) from a preset with trainer flags on top."""
+
+    method: str
+    preset: str
+    flags: tuple[str, ...] = ()
+    differs: str = ""
+    """What differs from the authors' configuration (or the paper table, for flat PPO)."""
+
+
+# Our changes, added to the authors' configuration one at a time (each row keeps the ones above).
+LADDER = (
+    ("+smdp", ("--hrl.hl-return", "smdp", "--hrl.hl.gamma", "0.99"), "HL γ 0.99 per env step"),
+    ("+hl-lr", ("--hrl.hl.lr", "3e-4"), "HL lr 3e-4"),
+    ("+shaping", ("--env.toy.shaped-reward",), "the authors' shaping Δφ/φ0"),
+    ("+small-gru", ("--network.hidden-size", "64", "--network.gru-size", "64"), "GRU 64"),
+    ("+std-decay", ("--hrl.subgoal-std-final", "0.25"), "subgoal std decayed to 0.25×"),
+    (
+        "+64-envs",
+        ("--num-envs", "64", "--ppo.num-minibatches", "8", "--hrl.hl.num-minibatches", "8"),
+        "64 envs × 128, 8 minibatches",
+    ),
+)
+
+
+def _rows() -> dict[str, Row]:
+    rows = {
+        "authors": Row("HRL4IN", "toy-hrl4in", (), "the authors' released toy settings"),
+        "paper": Row("HRL4IN", "toy-hrl4in-paper", (), "the paper table's hyperparameters"),
+        "ppo": Row("flat PPO", "toy-ppo", (), "the paper table's hyperparameters"),
+        "ppo+shaping": Row("flat PPO", "toy-ppo", ("--env.toy.shaped-reward",), "shaped Δφ/φ0"),
+        "ppo+per-cell": Row(
+            "flat PPO", "toy-ppo", ("--env.toy.shaping-per-cell", "0.1"), "our 0.1 per cell"
+        ),
+        "ours": Row("HRL4IN", "toy-hrl4in-decay", (), "our tuned preset, 0.1 per cell"),
+    }
+    flags, differs = (), []
+    for name, more, what in LADDER:
+        flags, differs = flags + more, differs + [what]
+        rows[name] = Row("HRL4IN", "toy-hrl4in", flags, "; ".join(differs))
+    return rows
+
+
+ROWS = _rows()
 
 
 @dataclasses.dataclass(frozen=True)
 class Args:
-    """What to train and where to report."""
+    """Which rows and seeds to train, and where to report."""
 
-    hrl_preset: str = "toy-hrl4in"
-    ppo_preset: str = "toy-ppo"
+    rows: tuple[str, ...] = ("authors", "ppo")
+    """Row names: authors, paper, ppo, ppo+shaping, ppo+per-cell, ours, +smdp, +hl-lr,
+    +shaping, +small-gru, +std-decay, +64-envs."""
+    first_seed: int = 0
     num_seeds: int = 7
-    total_env_steps: int | None = None
-    """Per seed, for both methods; default: each preset's own budget."""
-    hrl_env_steps: int | None = None
-    """Per seed, HRL4IN only (overrides total_env_steps)."""
-    ppo_env_steps: int | None = None
-    """Per seed, flat PPO only (overrides total_env_steps)."""
+    """Seeds first_seed … first_seed + num_seeds − 1 of each row, trained together."""
+    total_env_steps: int = ENV_STEPS
+    """Per seed, the same for every row."""
     runs_dir: str = "runs/toy_reproduction"
     out: str = str(RESULTS)
     stop_after_updates: int | None = None
@@ -57,28 +112,34 @@ class Args:
     solved_threshold: float = 0.9
     report_only: bool = False
     overrides: str = ""
-    """Extra trainer flags for both methods, e.g. `--overrides "--num-envs 512"`."""
+    """Extra trainer flags for every row, e.g. `--overrides "--chunk-updates 5"`."""
 
 
-def train_group(args: Args, name: str, preset: str) -> bool:
-    """Trains (or resumes) one group; True when its run has finished all updates."""
-    run_dir = Path(args.runs_dir) / FOLDERS[name]
+def unit_name(args: Args) -> str:
+    return f"seeds{args.first_seed}-{args.first_seed + args.num_seeds - 1}"
+
+
+def train_argv(args: Args, name: str, run_dir: Path) -> list[str]:
+    """The trainer's arguments for row `name`'s unit (a resume when its folder exists)."""
     flags = ["--progress", "lines", "--no-log-tensorboard", *shlex.split(args.overrides)]
     if args.stop_after_updates is not None:
         flags += ["--stop-after-updates", str(args.stop_after_updates)]
     if (run_dir / "config.yaml").is_file():
-        argv = ["--resume", str(run_dir), *flags]
-    else:
-        argv = [preset, "--num-seeds", str(args.num_seeds), "--run-dir", str(run_dir), *flags]
-        steps = {"HRL4IN": args.hrl_env_steps, "flat PPO": args.ppo_env_steps}[name]
-        steps = args.total_env_steps if steps is None else steps
-        if steps is not None:
-            argv += ["--total-env-steps", str(steps)]
-    if not _finished(run_dir):
-        code = trainer.main(argv)
-        if code != 0:
-            raise SystemExit(f"{name}: the trainer stopped with exit code {code}")
-    return _finished(run_dir)
+        return ["--resume", str(run_dir), *flags]
+    row = ROWS[name]
+    return [
+        row.preset,
+        *row.flags,
+        "--seed",
+        str(args.first_seed),
+        "--num-seeds",
+        str(args.num_seeds),
+        "--total-env-steps",
+        str(args.total_env_steps),
+        "--run-dir",
+        str(run_dir),
+        *flags,
+    ]
 
 
 def _finished(run_dir: Path) -> bool:
@@ -86,112 +147,178 @@ def _finished(run_dir: Path) -> bool:
     return summary.is_file() and json.loads(summary.read_text())["status"] == "complete"
 
 
-def evaluate_group(args: Args, name: str) -> dict:
-    """Every seed on all 5184 starts, stochastic and greedy; per-seed summaries."""
-    run = load_run(Path(args.runs_dir) / FOLDERS[name])
+def away_from_door_share(records: dict[str, np.ndarray], selector: int) -> float:
+    """The share of steps taken from cells more than one cell from the door under `selector`."""
+    counts = toy_figures.selector_counts_by_cell(records, len(SELECTOR_NAMES))  # [E, 11, 11]
+    rows, cols = np.indices(counts.shape[1:])
+    away = np.abs(rows - layout.DOOR_ROW) + np.abs(cols - layout.DOOR_COL) > 1
+    total = counts[:, away].sum()
+    return float(counts[selector][away].sum() / total) if total else float("nan")
+
+
+def evaluate_unit(run_dir: Path) -> dict:
+    """Every seed of one unit on all 5184 starts, stochastic and greedy: per-seed summaries,
+    the base-only share away from the door, and the training curves."""
+    run = load_run(run_dir)
     start = time.perf_counter()
-    records, stochastic = evaluate_run(
-        run, greedy=False, key=jax.random.PRNGKey(1), keep_trajectory=True
-    )
-    _, greedy = evaluate_run(run, greedy=True, key=jax.random.PRNGKey(1))
-    summary = json.loads((Path(args.runs_dir) / FOLDERS[name] / "summary.json").read_text())
+    key = jax.random.PRNGKey(1)
+    records, stochastic = evaluate_run(run, greedy=False, key=key, keep_trajectory=True)
+    _, greedy = evaluate_run(run, greedy=True, key=key)
+    for s, summary in enumerate(stochastic):
+        one = seed_records(records, s)
+        summary["base_only_away_from_door"] = away_from_door_share(one, BASE_ONLY)
+        if run.config.algo == "hrl4in":
+            usage = toy_figures.selector_usage_by_cell(one, len(SELECTOR_NAMES))
+            summary["selector_usage_by_cell"] = usage.tolist()  # [E, 11, 11], NaN unvisited
+    curves = [r for r in read_records(run_dir / "metrics.jsonl") if "success" in r]
     return {
         "preset": run.preset,
+        "seeds": list(range(run.config.seed, run.config.seed + run.config.num_seeds)),
         "stochastic": stochastic,
         "greedy": greedy,
-        "train_summary": summary,
+        "train_summary": json.loads((run_dir / "summary.json").read_text()),
         "eval_s": time.perf_counter() - start,
-        "records": records,  # stochastic, leaves [seeds, 5184, ...]
+        "device": f"{jax.devices()[0].device_kind} (jax {jax.__version__})",
+        "curves": {k: [r[k] for r in curves] for k in ("env_steps", "success", "episode_return")},
     }
 
 
-def best_seed(per_seed: list[dict]) -> int:
-    """The seed with the highest success; among equals, the shortest successful episodes."""
-    keys = [(-s["success_rate"], np.nan_to_num(s["success_length"], nan=np.inf)) for s in per_seed]
-    return min(range(len(keys)), key=keys.__getitem__)
+def run_unit(args: Args, name: str, out: Path) -> bool:
+    """Trains (or resumes) one row's unit and evaluates it once finished; True when done."""
+    run_dir = Path(args.runs_dir) / name / unit_name(args)
+    if not _finished(run_dir):
+        code = trainer.main(train_argv(args, name, run_dir))
+        if code != 0:
+            raise SystemExit(f"{name}: the trainer stopped with exit code {code}")
+    if not _finished(run_dir):
+        return False
+    path = out / "evals" / name / f"{unit_name(args)}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(evaluate_unit(run_dir), indent=1))
+    return True
 
 
-def figures(args: Args, groups: dict[str, dict], out: Path) -> None:
-    """Learning curves of both groups, and the best HRL4IN seed's embodiment heatmap and one
-    trajectory with its subgoals (a start in the left room, solved)."""
-    runs = {name: Path(args.runs_dir) / FOLDERS[name] for name in groups}
-    plots.learning_curves(runs, ("success", "episode_return"), path=out / "learning_curves.png")
-    hrl = groups["HRL4IN"]
-    best = best_seed(hrl["stochastic"])
-    records = seed_records(hrl["records"], best)
-    usage = toy_figures.selector_usage_by_cell(records)
-    title = f"HRL4IN seed {best}: P(selector) by cell over all 5184 starts"
-    toy_figures.selector_heatmap(
-        usage, SELECTOR_NAMES, path=out / "embodiment_heatmap.png", title=title
-    )
-    solved = np.flatnonzero(records["success"])
-    if solved.size:
-        episode = int(solved[0])
-        toy_figures.toy_trajectory_phases(
-            records, episode, SELECTOR_NAMES, path=out / "trajectory.png"
-        )
+def row_results(out: Path, name: str) -> dict | None:
+    """A row's evaluated units merged, seeds in order (None when none is evaluated yet)."""
+    units = [json.loads(p.read_text()) for p in sorted((out / "evals" / name).glob("*.json"))]
+    if not units:
+        return None
+    units.sort(key=lambda u: u["seeds"][0])
+    merged = {k: sum((u[k] for u in units), []) for k in ("seeds", "stochastic", "greedy")}
+    merged["env_steps_per_seed"] = {u["train_summary"]["env_steps_per_seed"] for u in units}
+    merged["wall_s"] = sum(u["train_summary"].get("run_wall_s", 0.0) for u in units)
+    merged["devices"] = sorted({u["device"] for u in units})
+    merged["units"] = units
+    return merged
 
 
-def table(args: Args, groups: dict[str, dict]) -> tuple[str, dict]:
-    """The headline table (markdown) and its numbers."""
-    rows, data = [], {}
-    device = f"{jax.devices()[0].device_kind} (jax {jax.__version__})"
+def ranked_seeds(per_seed: list[dict]) -> list[int]:
+    """Seeds from best to worst: the highest success, then the shortest successful episodes."""
+    keys = [(-s["success_rate"], np.nan_to_num(s["length_ratio"], nan=np.inf)) for s in per_seed]
+    return sorted(range(len(keys)), key=keys.__getitem__)
+
+
+def _interval_text(values: list[float]) -> str:
+    x = np.asarray(values, np.float64)
+    lo, hi = bootstrap_interval(x)
+    return f"{iqm(x[np.isfinite(x)]):.3f} [{lo:.3f}, {hi:.3f}]"
+
+
+def table(args: Args, results: dict[str, dict]) -> tuple[str, dict]:
+    """The markdown table of the evaluated rows and its numbers."""
     header = (
-        "| method | preset | seeds solved | best seed: success | best seed: episode length "
-        "(× optimum) | greedy best: success, length (× optimum) | env steps per seed | "
-        "training wall-clock (all seeds) |"
+        "| row | method | preset + flags (what differs) | seeds solved | success, IQM [95 % CI] "
+        "| × optimum, IQM [95 % CI] | best seed: × optimum sampled, greedy | median seed: × "
+        "optimum sampled, greedy | best seed: energy-saving, base-only away from the door "
+        "| env steps per seed | training wall-clock |"
     )
-    rows.append(header)
-    rows.append("|" + "---|" * 8)
-    for name, g in groups.items():
-        success = np.array([s["success_rate"] for s in g["stochastic"]])
-        solved = int(np.sum(success >= args.solved_threshold))
-        best = best_seed(g["stochastic"])
-        b, gb = g["stochastic"][best], g["greedy"][best]
-        train = g["train_summary"]
-        wall_s = train.get("run_wall_s", train["wall_s"])  # all invocations of a resumed run
-        rows.append(
-            f"| {name} | `{g['preset']}` | {solved}/{len(success)} | {b['success_rate']:.3f} | "
-            f"{b['success_length']:.2f} ({b['length_ratio']:.3f}×) | "
-            f"{gb['success_rate']:.3f}, {gb['success_length']:.2f} "
-            f"({gb['length_ratio']:.3f}×) | {train['env_steps_per_seed']:,} | "
-            f"{wall_s:.0f} s |"
+    lines = [header, "|" + "---|" * 11]
+    data = {}
+    for name, r in results.items():
+        row, sto, gre = ROWS[name], r["stochastic"], r["greedy"]
+        success = [s["success_rate"] for s in sto]
+        ratio = [s["length_ratio"] for s in sto]
+        order = ranked_seeds(sto)
+        best, median = order[0], order[len(order) // 2]
+        solved = sum(s >= args.solved_threshold for s in success)
+        pair = lambda i, a=sto, b=gre: f"{a[i]['length_ratio']:.3f}×, {b[i]['length_ratio']:.3f}×"
+        flags = " ".join(row.flags)
+        steps = ", ".join(f"{s:,}" for s in sorted(r["env_steps_per_seed"]))
+        lines.append(
+            f"| `{name}` | {row.method} | `{row.preset}` {f'`{flags}`' if flags else ''} "
+            f"({row.differs}) | {solved}/{len(sto)} | {_interval_text(success)} | "
+            f"{_interval_text(ratio)} | {pair(best)} | {pair(median)} | "
+            f"{sto[best]['energy_saving']:.3f}, {sto[best]['base_only_away_from_door']:.3f} | "
+            f"{steps} | {r['wall_s']:.0f} s |"
         )
         data[name] = {
-            "preset": g["preset"],
+            "row": dataclasses.asdict(row),
+            "seeds": r["seeds"],
             "solved": solved,
-            "seeds": len(success),
-            "success_per_seed": success.tolist(),
-            "length_ratio_per_seed": [s["length_ratio"] for s in g["stochastic"]],
-            "best_seed": best,
-            "best": b,
-            "best_greedy": gb,
-            "env_steps_per_seed": train["env_steps_per_seed"],
-            "wall_s": wall_s,
+            "success_per_seed": success,
+            "length_ratio_per_seed": ratio,
+            "best_seed": r["seeds"][best],
+            "median_seed": r["seeds"][median],
+            "stochastic": sto,
+            "greedy": gre,
+            "env_steps_per_seed": sorted(r["env_steps_per_seed"]),
+            "wall_s": r["wall_s"],
+            "devices": r["devices"],
         }
+    devices = sorted({d for r in results.values() for d in r["devices"]})
     note = (
         f"\nSolved: success ≥ {args.solved_threshold} over all 5184 starts (stochastic policy). "
-        f"Episode length over successful episodes; × optimum is the ratio to the BFS optimum "
-        f"over the same starts. Best seed: the highest success, ties broken by the shorter "
-        f"episodes. Device: {device}.\n"
+        "× optimum: the successful episodes' total length over the BFS optimum of the same "
+        "starts. Best and median seed: ranked by success, then by × optimum (sampled). "
+        "Base-only away from the door: the share of the steps taken from cells more than one "
+        f"cell from the door under base-only. Devices: {', '.join(devices)}.\n"
     )
-    return "\n".join(rows) + "\n" + note, {"device": device, "groups": data}
+    return "\n".join(lines) + "\n" + note, {"devices": devices, "rows": data}
+
+
+def figures(results: dict[str, dict], out: Path) -> None:
+    """Learning curves of every row (IQM over seeds with a bootstrap band), and the embodiment
+    usage by cell of each HRL4IN row's best seed."""
+    curves = {"success": {}, "episode_return": {}}
+    for name, r in results.items():
+        n = min(len(u["curves"]["env_steps"]) for u in r["units"])  # [n] points, all units
+        steps = np.asarray(r["units"][0]["curves"]["env_steps"][:n], np.float64)
+        for metric, lines in curves.items():
+            per_unit = [np.asarray(u["curves"][metric][:n], np.float64) for u in r["units"]]
+            lines[name] = (steps, np.concatenate([v.reshape(n, -1) for v in per_unit], axis=1))
+    plots.curves_figure(curves, path=out / "learning_curves.png")
+    for name, r in results.items():
+        best = ranked_seeds(r["stochastic"])[0]
+        usage = r["stochastic"][best].get("selector_usage_by_cell")
+        if usage is not None:
+            toy_figures.selector_heatmap(
+                np.asarray(usage, np.float64),
+                SELECTOR_NAMES,
+                path=out / f"embodiment_{name.lstrip('+')}.png",
+                title=f"{name}, seed {r['seeds'][best]}: P(selector) by cell, all 5184 starts",
+            )
 
 
 def main(args: Args) -> int:
+    unknown = [name for name in args.rows if name not in ROWS]
+    if unknown:
+        print(f"error: rows: unknown {unknown}; expected some of {list(ROWS)}", file=sys.stderr)
+        return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    names = {"HRL4IN": args.hrl_preset, "flat PPO": args.ppo_preset}
     if not args.report_only:
-        done = [train_group(args, name, preset) for name, preset in names.items()]
+        done = [run_unit(args, name, out) for name in args.rows]
         if not all(done):
             print("training not finished yet; run the same command again to resume")
             return 0
-    groups = {name: evaluate_group(args, name) for name in names}
-    text, data = table(args, groups)
+    results = {name: r for name in args.rows if (r := row_results(out, name)) is not None}
+    if not results:
+        print("nothing evaluated yet")
+        return 0
+    text, data = table(args, results)
     (out / "table.md").write_text(text)
     (out / "table.json").write_text(json.dumps(data, indent=2))
-    figures(args, groups, out)
+    figures(results, out)
     print(text)
     return 0
 

@@ -1,20 +1,25 @@
 #!/usr/bin/env bash
-# The 7 + 7-seed toy reproduction on the device machine, time-boxed to DEADLINE seconds:
-#   DEADLINE=570 bash experiments/toy_reproduction_gpu.sh      (carry .wheels and runs/toy_gpu)
-# HRL_PRESET picks the HRL4IN preset (default toy-hrl4in-decay, the committed table's).
-# SIGTERM makes the trainer stop after its chunk with a checkpoint; the run folders come back as
-# $OUT/runs_toy_gpu_<group>.tgz (one per group: a file comes back only under 16 MiB), so the next
-# call (carrying runs/toy_gpu, after `tar xzf` of each) resumes where this one stopped.
+# One unit of the toy reproduction on the device machine, time-boxed to DEADLINE seconds:
+#   ROWS="authors" FIRST_SEED=0 NUM_SEEDS=7 DEADLINE=570 bash experiments/toy_reproduction_gpu.sh
+# (carry .wheels, and runs/toy_gpu to resume). ROWS are experiments/toy_reproduction.py's row
+# names. SIGTERM makes the trainer stop after its chunk with a checkpoint. What comes back:
+# $OUT/evals.tgz (the evaluated units, untar at the repository root; the table is made from
+# them with --report-only) and, per unfinished unit, its run folder as
+# $OUT/runs_<row>_<unit>.tgz when under 16 MiB (GRU-512 rows are larger: give such a unit few
+# enough seeds to finish in one call).
 set -u
 DEADLINE=${DEADLINE:-570}
-HRL_PRESET=${HRL_PRESET:-toy-hrl4in-decay}
 source benchmarks/gpu_setup.sh
+# shellcheck disable=SC2086
 timeout -s TERM -k 40 $((DEADLINE - SECONDS - 60)) python experiments/toy_reproduction.py \
-  --hrl-preset "$HRL_PRESET" --ppo-preset toy-quick --runs-dir runs/toy_gpu \
-  --out experiments/results/toy > "$OUT/repro.log" 2>&1
+  --rows ${ROWS:-authors} --first-seed "${FIRST_SEED:-0}" --num-seeds "${NUM_SEEDS:-7}" \
+  --runs-dir runs/toy_gpu --out experiments/results/toy > "$OUT/repro.log" 2>&1
 echo "exit $? at $SECONDS s"
 grep -v " steps/s " "$OUT/repro.log" | tail -30
-tar czf "$OUT/results_toy.tgz" experiments/results/toy  # $OUT returns at most 8 files
-for group in runs/toy_gpu/*/; do
-  tar czf "$OUT/runs_toy_gpu_$(basename "$group").tgz" "$group"
+tar czf "$OUT/evals.tgz" experiments/results/toy/evals 2> /dev/null
+for unit in runs/toy_gpu/*/*/; do
+  [ -f "$unit/summary.json" ] && grep -q '"complete"' "$unit/summary.json" && continue
+  name="runs_$(basename "$(dirname "$unit")")_$(basename "$unit").tgz"
+  tar czf "$OUT/$name" "$unit"
+  [ "$(stat -c %s "$OUT/$name")" -lt 16000000 ] || { rm "$OUT/$name"; echo "$unit: too big to return"; }
 done

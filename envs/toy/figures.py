@@ -1,6 +1,7 @@
 """The toy env's own figures: embodiment usage by cell and episodes with their subgoals.
 
-- `selector_usage_by_cell`: for every grid cell, the probability of each selector there.
+- `selector_counts_by_cell` / `selector_usage_by_cell`: for every grid cell, the steps taken
+  from it under each selector, and the probability of each selector there.
 - `selector_heatmap`: one panel per selector, that probability in each cell.
 - `toy_trajectory` / `toy_trajectory_phases`: an episode with the subgoals of its options,
   whole or split where the selector changes (the paper's three-phase figure).
@@ -24,11 +25,11 @@ from hrl4in_jax.envs.toy.starts import make_state
 TOY_FIELDS = ("row", "col", "orientation", "door", "target_row", "target_col", "step_count")
 
 
-def selector_usage_by_cell(records: dict[str, np.ndarray], num_selectors: int = 3) -> np.ndarray:
-    """Toy: for every grid cell, the probability of each selector over the steps taken from it.
+def selector_counts_by_cell(records: dict[str, np.ndarray], num_selectors: int = 3) -> np.ndarray:
+    """Toy: for every grid cell, the number of steps taken from it under each selector.
 
     Needs trajectory records (`traj/row`, `traj/col`, `traj/selector`), with any leading axes
-    (episodes, seeds). Cells never stepped from are NaN.  # [E, 11, 11]
+    (episodes, seeds).  # [E, 11, 11]
     """
     selector = np.asarray(records["traj/selector"])  # [..., T]
     t = selector.shape[-1]
@@ -38,6 +39,13 @@ def selector_usage_by_cell(records: dict[str, np.ndarray], num_selectors: int = 
     live = selector >= 0
     counts = np.zeros((num_selectors, layout.SIZE, layout.SIZE), np.int64)
     np.add.at(counts, (selector[live], row[live], col[live]), 1)
+    return counts
+
+
+def selector_usage_by_cell(records: dict[str, np.ndarray], num_selectors: int = 3) -> np.ndarray:
+    """Toy: for every grid cell, the probability of each selector over the steps taken from it
+    (`selector_counts_by_cell` normalised); cells never stepped from are NaN.  # [E, 11, 11]"""
+    counts = selector_counts_by_cell(records, num_selectors)
     total = counts.sum(axis=0, keepdims=True)
     with np.errstate(invalid="ignore"):
         return np.where(total > 0, counts / np.maximum(total, 1), np.nan)

@@ -4,7 +4,7 @@ All figures are `matplotlib.figure.Figure`s built without pyplot (no display nee
 the Agg renderer), returned for notebooks and also saved to `path` when one is given.
 - `learning_curves`: success and return against env steps from `metrics.jsonl`, the
   interquartile mean over seeds with a 95 % bootstrap band (`eval.aggregates`); several runs on
-  one figure for method comparison.
+  one figure for method comparison; `curves_figure` draws such curves from arrays.
 - `selector_scatter` (from `envs.figure_style`): top-down points coloured by selector.
 - `env_figures(name)`: the module with an env's own figures (the toy's heatmap and trajectory
   phases, the door's layout scatter and phase figure), from the env registry.
@@ -16,7 +16,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["env_figures", "learning_curves", "seed_curves", "selector_scatter"]
+__all__ = ["curves_figure", "env_figures", "learning_curves", "seed_curves", "selector_scatter"]
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -51,11 +51,22 @@ def learning_curves(
 ) -> Figure:
     """One panel per metric, one line (IQM over seeds, 95 % bootstrap band) per labelled run
     folder."""
-    fig = Figure(figsize=(4.5 * len(metrics), 3.4), layout="constrained")
-    axes = fig.subplots(1, len(metrics), squeeze=False)[0]
-    for ax, metric in zip(axes, metrics, strict=True):
-        for i, (label, run_dir) in enumerate(runs.items()):
-            steps, values = seed_curves(run_dir, metric)
+    curves = {
+        m: {label: seed_curves(run_dir, m) for label, run_dir in runs.items()} for m in metrics
+    }
+    return curves_figure(curves, path)
+
+
+def curves_figure(
+    curves: Mapping[str, Mapping[str, tuple[np.ndarray, np.ndarray]]],
+    path: str | Path | None = None,
+) -> Figure:
+    """One panel per metric of `curves {metric: {label: (env_steps [K], values [K, seeds])}}`,
+    one line per label: the IQM over seeds with its 95 % bootstrap band."""
+    fig = Figure(figsize=(4.5 * len(curves), 3.4), layout="constrained")
+    axes = fig.subplots(1, len(curves), squeeze=False)[0]
+    for ax, (metric, lines) in zip(axes, curves.items(), strict=True):
+        for i, (label, (steps, values)) in enumerate(lines.items()):
             centre, low, high = iqm_and_interval(values)
             color = SELECTOR_COLORS[i % len(SELECTOR_COLORS)]
             label = f"{label} (IQM of {values.shape[1]} seeds)"
