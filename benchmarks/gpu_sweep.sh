@@ -2,7 +2,7 @@
 # The GPU measurements of RESULTS.md in one time-boxed call on the device machine:
 #   DEADLINE=480 [PARTS="1 2 3 4"] bash benchmarks/gpu_sweep.sh   (carry .wheels; results in $OUT)
 # Each benchmark is capped by what is left of DEADLINE seconds, most-wanted first, so a short
-# lease still returns the headline figures; JSON lines go to $OUT/bench.jsonl.
+# call still returns the headline figures; JSON lines go to $OUT/bench.jsonl.
 set -u
 DEADLINE=${DEADLINE:-480}
 source benchmarks/gpu_setup.sh
@@ -22,16 +22,13 @@ bench() {  # JSON lines only into $J (mujoco-mjx prints its optional-import noti
   capped "$1" python "${@:2}" 2>>"$OUT/err.log" | grep --line-buffered '^{' | tee -a "$J"
 }
 
-# The GPU measurements of RESULTS.md since session 11, in four parts (PARTS="1 2 3 4" by
-# default; a short lease runs one, e.g. PARTS=1): 1 = the door's small-batch points (batch 1, 64
-# and 1024 at every depth; 16x16 and 32x32 at 4096 and 65536), which with part 2 and session 12's
-# 4096 / 65536 runs make RESULTS.md's sweep over batch (the profile's ablations are `--ablations`
-# at 16384, as RESULTS.md quotes); 2 = the door's depth with the fused ray caster (and the
-# caster alone);
-# 3 = HRL4IN after session 8's hand-written GRU backward pass: session 6's best point, the same
-# with 1 epoch (time per update = rollout + epochs x SGD, so the two split it) and 32768 envs in
-# 8 minibatches; 4 = the rest (HRL4IN in 2 minibatches: 8192-row GRU matmuls; the GRU scan
-# unrolled; flat PPO on the same card).
+# Four parts (PARTS="1 2 3 4" by default; a short call runs one, e.g. PARTS=1): 1 = the door
+# env's small-batch points (batch 1, 64 and 1024 at every depth; 16x16 and 32x32 at 4096 and
+# 65536); 2 = the door env at 16384 at every depth, and the depth caster alone; 3 = HRL4IN at
+# 16384 envs in 4 minibatches with 4 and 1 epochs (the two split an update into rollout and SGD),
+# and 32768 envs in 8 minibatches; 4 = HRL4IN in 2 minibatches (8192-row GRU matmuls), the GRU
+# scan unrolled, flat PPO at 1024 and 16384 envs. RESULTS.md's door ablations are
+# `benchmarks/door_env.py --batches 16384 --ablations`.
 PARTS=${PARTS:-1 2 3 4}
 for part in $PARTS; do
   case $part in

@@ -15,7 +15,7 @@ seeds); `--envs` is then the global env count per seed.
 
     JAX_PLATFORMS=cpu python benchmarks/train_throughput.py --envs 64 256 --gru 128 512
     python benchmarks/train_throughput.py --envs 1024 4096 16384 --peak-tflops 989
-    JAX_PLATFORMS=cpu python benchmarks/train_throughput.py --reference  # issue 4's CPU setup
+    JAX_PLATFORMS=cpu python benchmarks/train_throughput.py --reference  # the authors' toy shape
     JAX_PLATFORMS=cpu python benchmarks/train_throughput.py --reference --algo hrl4in
     XLA_FLAGS=--xla_force_host_platform_device_count=4 JAX_PLATFORMS=cpu \
         python benchmarks/train_throughput.py --gru 128 --envs 256 --devices 1 2 4
@@ -162,7 +162,7 @@ def main() -> None:
     parser.add_argument(
         "--reference",
         action="store_true",
-        help="issue 4's CPU reference: 32 envs × 1024 steps, GRU 512, 4 epochs, 32 minibatches",
+        help="the authors' toy configuration: 32 envs × 1024 steps, GRU 512, 4 × 32 minibatches",
     )
     args = parser.parse_args()
     if args.reference:
