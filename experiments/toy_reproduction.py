@@ -41,7 +41,7 @@ from hrl4in_jax.eval.run_loading import load_run
 from hrl4in_jax.eval.summary import seed_records
 from hrl4in_jax.run.metrics_log import read_records
 
-RESULTS = Path(__file__).resolve().parent / "results" / "toy"
+RESULTS = Path(__file__).resolve().parent / "results" / "toy_like_for_like"
 ENV_STEPS = 20_971_520  # per seed: 640 updates of 256 × 128, 2560 of 32 × 256 or 64 × 128
 BASE_ONLY = SELECTOR_NAMES.index("base-only")
 

@@ -13,10 +13,10 @@ source benchmarks/gpu_setup.sh
 # shellcheck disable=SC2086
 timeout -s TERM -k 40 $((DEADLINE - SECONDS - 60)) python experiments/toy_reproduction.py \
   --rows ${ROWS:-authors} --first-seed "${FIRST_SEED:-0}" --num-seeds "${NUM_SEEDS:-7}" \
-  --runs-dir runs/toy_gpu --out experiments/results/toy > "$OUT/repro.log" 2>&1
+  --runs-dir runs/toy_gpu --out experiments/results/toy_like_for_like > "$OUT/repro.log" 2>&1
 echo "exit $? at $SECONDS s"
 grep -v " steps/s " "$OUT/repro.log" | tail -30
-tar czf "$OUT/evals.tgz" experiments/results/toy/evals 2> /dev/null
+tar czf "$OUT/evals.tgz" experiments/results/toy_like_for_like/evals 2> /dev/null
 for unit in runs/toy_gpu/*/*/; do
   [ -f "$unit/summary.json" ] && grep -q '"complete"' "$unit/summary.json" && continue
   name="runs_$(basename "$(dirname "$unit")")_$(basename "$unit").tgz"
