@@ -4,7 +4,7 @@ the same env steps per seed, every seed evaluated on all 5184 starts, then one t
 Rows: the authors' released configuration (`authors`), the paper-table flat PPO (`ppo`) and
 HRL4IN (`paper`), a ladder that adds one of our changes at a time to the authors'
 configuration (`+smdp` … `+64-envs`), and flat PPO with the reward of the shaped rows. A unit
-of work is one row's seeds `first … first + n − 1`, trained together (vmapped) into their own
+of work (`units.py`) is one row's seeds `first … first + n − 1`, trained together (vmapped) into their own
 resumable run folder and evaluated into a small JSON file beside the table, so units can run on
 different machines and calls:
 
@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import shlex
 import sys
 import time
 from pathlib import Path
@@ -29,32 +28,18 @@ from pathlib import Path
 import jax
 import numpy as np
 import tyro
+from units import Row, Unit, curves_figure, iqm_text, row_results, run_unit
 
-from hrl4in_jax import plots
-from hrl4in_jax import train as trainer
 from hrl4in_jax.envs.toy import figures as toy_figures
 from hrl4in_jax.envs.toy import layout
 from hrl4in_jax.envs.toy.subgoals import SELECTOR_NAMES
-from hrl4in_jax.eval.aggregates import bootstrap_interval, iqm
 from hrl4in_jax.eval.batch import evaluate_run
 from hrl4in_jax.eval.run_loading import load_run
 from hrl4in_jax.eval.summary import seed_records
-from hrl4in_jax.run.metrics_log import read_records
 
 RESULTS = Path(__file__).resolve().parent / "results" / "toy_like_for_like"
 ENV_STEPS = 20_971_520  # per seed: 640 updates of 256 × 128, 2560 of 32 × 256 or 64 × 128
 BASE_ONLY = SELECTOR_NAMES.index("base-only")
-
-
-@dataclasses.dataclass(frozen=True)
-class Row:
-    """One table row: a learner (`method`) from a preset with trainer flags on top."""
-
-    method: str
-    preset: str
-    flags: tuple[str, ...] = ()
-    differs: str = ""
-    """What differs from the authors' configuration (or the paper table, for flat PPO)."""
 
 
 # Our changes, added to the authors' configuration one at a time (each row keeps the ones above).
@@ -115,36 +100,15 @@ class Args:
     """Extra trainer flags for every row, e.g. `--overrides "--chunk-updates 5"`."""
 
 
-def unit_name(args: Args) -> str:
-    return f"seeds{args.first_seed}-{args.first_seed + args.num_seeds - 1}"
-
-
-def train_argv(args: Args, name: str, run_dir: Path) -> list[str]:
-    """The trainer's arguments for row `name`'s unit (a resume when its folder exists)."""
-    flags = ["--progress", "lines", "--no-log-tensorboard", *shlex.split(args.overrides)]
-    if args.stop_after_updates is not None:
-        flags += ["--stop-after-updates", str(args.stop_after_updates)]
-    if (run_dir / "config.yaml").is_file():
-        return ["--resume", str(run_dir), *flags]
-    row = ROWS[name]
-    return [
-        row.preset,
-        *row.flags,
-        "--seed",
-        str(args.first_seed),
-        "--num-seeds",
-        str(args.num_seeds),
-        "--total-env-steps",
-        str(args.total_env_steps),
-        "--run-dir",
-        str(run_dir),
-        *flags,
-    ]
-
-
-def _finished(run_dir: Path) -> bool:
-    summary = run_dir / "summary.json"
-    return summary.is_file() and json.loads(summary.read_text())["status"] == "complete"
+def unit(args: Args, name: str) -> Unit:
+    return Unit(
+        name,
+        args.first_seed,
+        args.num_seeds,
+        args.total_env_steps,
+        args.stop_after_updates,
+        args.overrides,
+    )
 
 
 def away_from_door_share(records: dict[str, np.ndarray], selector: int) -> float:
@@ -158,7 +122,7 @@ def away_from_door_share(records: dict[str, np.ndarray], selector: int) -> float
 
 def evaluate_unit(run_dir: Path) -> dict:
     """Every seed of one unit on all 5184 starts, stochastic and greedy: per-seed summaries,
-    the base-only share away from the door, and the training curves."""
+    the base-only share away from the door, and (HRL4IN) the selector usage by cell."""
     run = load_run(run_dir)
     start = time.perf_counter()
     key = jax.random.PRNGKey(1)
@@ -170,58 +134,20 @@ def evaluate_unit(run_dir: Path) -> dict:
         if run.config.algo == "hrl4in":
             usage = toy_figures.selector_usage_by_cell(one, len(SELECTOR_NAMES))
             summary["selector_usage_by_cell"] = usage.tolist()  # [E, 11, 11], NaN unvisited
-    curves = [r for r in read_records(run_dir / "metrics.jsonl") if "success" in r]
     return {
         "preset": run.preset,
         "seeds": list(range(run.config.seed, run.config.seed + run.config.num_seeds)),
         "stochastic": stochastic,
         "greedy": greedy,
-        "train_summary": json.loads((run_dir / "summary.json").read_text()),
         "eval_s": time.perf_counter() - start,
         "device": f"{jax.devices()[0].device_kind} (jax {jax.__version__})",
-        "curves": {k: [r[k] for r in curves] for k in ("env_steps", "success", "episode_return")},
     }
-
-
-def run_unit(args: Args, name: str, out: Path) -> bool:
-    """Trains (or resumes) one row's unit and evaluates it once finished; True when done."""
-    run_dir = Path(args.runs_dir) / name / unit_name(args)
-    if not _finished(run_dir):
-        code = trainer.main(train_argv(args, name, run_dir))
-        if code != 0:
-            raise SystemExit(f"{name}: the trainer stopped with exit code {code}")
-    if not _finished(run_dir):
-        return False
-    path = out / "evals" / name / f"{unit_name(args)}.json"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(evaluate_unit(run_dir), indent=1))
-    return True
-
-
-def row_results(out: Path, name: str) -> dict | None:
-    """A row's evaluated units merged, seeds in order (None when none is evaluated yet)."""
-    units = [json.loads(p.read_text()) for p in sorted((out / "evals" / name).glob("*.json"))]
-    if not units:
-        return None
-    units.sort(key=lambda u: u["seeds"][0])
-    merged = {k: sum((u[k] for u in units), []) for k in ("seeds", "stochastic", "greedy")}
-    merged["env_steps_per_seed"] = {u["train_summary"]["env_steps_per_seed"] for u in units}
-    merged["wall_s"] = sum(u["train_summary"].get("run_wall_s", 0.0) for u in units)
-    merged["devices"] = sorted({u["device"] for u in units})
-    merged["units"] = units
-    return merged
 
 
 def ranked_seeds(per_seed: list[dict]) -> list[int]:
     """Seeds from best to worst: the highest success, then the shortest successful episodes."""
     keys = [(-s["success_rate"], np.nan_to_num(s["length_ratio"], nan=np.inf)) for s in per_seed]
     return sorted(range(len(keys)), key=keys.__getitem__)
-
-
-def _interval_text(values: list[float]) -> str:
-    x = np.asarray(values, np.float64)
-    lo, hi = bootstrap_interval(x)
-    return f"{iqm(x[np.isfinite(x)]):.3f} [{lo:.3f}, {hi:.3f}]"
 
 
 def table(args: Args, results: dict[str, dict]) -> tuple[str, dict]:
@@ -243,11 +169,11 @@ def table(args: Args, results: dict[str, dict]) -> tuple[str, dict]:
         solved = sum(s >= args.solved_threshold for s in success)
         pair = lambda i, a=sto, b=gre: f"{a[i]['length_ratio']:.3f}×, {b[i]['length_ratio']:.3f}×"
         flags = " ".join(row.flags)
-        steps = ", ".join(f"{s:,}" for s in sorted(r["env_steps_per_seed"]))
+        steps = ", ".join(f"{s:,}" for s in r["env_steps_per_seed"])
         lines.append(
             f"| `{name}` | {row.method} | `{row.preset}` {f'`{flags}`' if flags else ''} "
-            f"({row.differs}) | {solved}/{len(sto)} | {_interval_text(success)} | "
-            f"{_interval_text(ratio)} | {pair(best)} | {pair(median)} | "
+            f"({row.differs}) | {solved}/{len(sto)} | {iqm_text(success)} | "
+            f"{iqm_text(ratio)} | {pair(best)} | {pair(median)} | "
             f"{sto[best]['energy_saving']:.3f}, {sto[best]['base_only_away_from_door']:.3f} | "
             f"{steps} | {r['wall_s']:.0f} s |"
         )
@@ -261,7 +187,7 @@ def table(args: Args, results: dict[str, dict]) -> tuple[str, dict]:
             "median_seed": r["seeds"][median],
             "stochastic": sto,
             "greedy": gre,
-            "env_steps_per_seed": sorted(r["env_steps_per_seed"]),
+            "env_steps_per_seed": r["env_steps_per_seed"],
             "wall_s": r["wall_s"],
             "devices": r["devices"],
         }
@@ -279,14 +205,7 @@ def table(args: Args, results: dict[str, dict]) -> tuple[str, dict]:
 def figures(results: dict[str, dict], out: Path) -> None:
     """Learning curves of every row (IQM over seeds with a bootstrap band), and the embodiment
     usage by cell of each HRL4IN row's best seed."""
-    curves = {"success": {}, "episode_return": {}}
-    for name, r in results.items():
-        n = min(len(u["curves"]["env_steps"]) for u in r["units"])  # [n] points, all units
-        steps = np.asarray(r["units"][0]["curves"]["env_steps"][:n], np.float64)
-        for metric, lines in curves.items():
-            per_unit = [np.asarray(u["curves"][metric][:n], np.float64) for u in r["units"]]
-            lines[name] = (steps, np.concatenate([v.reshape(n, -1) for v in per_unit], axis=1))
-    plots.curves_figure(curves, path=out / "learning_curves.png")
+    curves_figure(results, out / "learning_curves.png")
     for name, r in results.items():
         best = ranked_seeds(r["stochastic"])[0]
         usage = r["stochastic"][best].get("selector_usage_by_cell")
@@ -307,11 +226,13 @@ def main(args: Args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if not args.report_only:
-        done = [run_unit(args, name, out) for name in args.rows]
+        runs = Path(args.runs_dir)
+        done = [run_unit(unit(args, n), ROWS[n], runs, out, evaluate_unit) for n in args.rows]
         if not all(done):
             print("training not finished yet; run the same command again to resume")
             return 0
-    results = {name: r for name in args.rows if (r := row_results(out, name)) is not None}
+    per_seed = ("stochastic", "greedy")
+    results = {n: r for n in args.rows if (r := row_results(out, n, per_seed)) is not None}
     if not results:
         print("nothing evaluated yet")
         return 0

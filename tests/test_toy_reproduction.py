@@ -15,12 +15,12 @@ from hrl4in_jax.train import parse
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
 import toy_reproduction as repro  # noqa: E402
+import units  # noqa: E402
 
 
 def _config(name: str, tmp_path: Path):
-    args = repro.Args(rows=(name,))
-    argv = repro.train_argv(args, name, tmp_path / name)
-    return parse(argv)[1]
+    unit = repro.unit(repro.Args(rows=(name,)), name)
+    return parse(units.train_argv(unit, repro.ROWS[name], tmp_path / name))[1]
 
 
 def _flat(config) -> dict:
@@ -131,4 +131,5 @@ def test_resume_argv_when_the_unit_folder_exists(tmp_path, name):
     run_dir = tmp_path / name
     run_dir.mkdir()
     (run_dir / "config.yaml").write_text("")
-    assert repro.train_argv(repro.Args(), name, run_dir)[:2] == ["--resume", str(run_dir)]
+    argv = units.train_argv(repro.unit(repro.Args(), name), repro.ROWS[name], run_dir)
+    assert argv[:2] == ["--resume", str(run_dir)]
