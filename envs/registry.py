@@ -47,7 +47,11 @@ class EnvEntry:
         return importlib.import_module(self.figures)
 
 
-_ENTRY_MODULES = {"toy": "hrl4in_jax.envs.toy.entry", "door": "hrl4in_jax.envs.door.entry"}
+_ENTRY_MODULES = {
+    "toy": "hrl4in_jax.envs.toy.entry",
+    "door": "hrl4in_jax.envs.door.entry",
+    "point": "hrl4in_jax.envs.point.entry",
+}
 ENV_NAMES = tuple(_ENTRY_MODULES)
 
 

@@ -12,6 +12,7 @@ from typing import Any, Literal
 from hrl4in_jax.envs.config_checks import check_positive_int as _check_positive_int
 from hrl4in_jax.envs.core import HRLDefaults
 from hrl4in_jax.envs.door.config import DoorConfig
+from hrl4in_jax.envs.point.config import PointConfig
 from hrl4in_jax.envs.registry import ENV_NAMES
 from hrl4in_jax.envs.toy.config import ToyConfig
 
@@ -22,11 +23,12 @@ ALGOS = ("ppo", "hrl4in")
 class EnvConfig:
     """Which environment, and its options: each env's typed config is its own section."""
 
-    name: Literal["toy", "door"] = "toy"
+    name: Literal["toy", "door", "point"] = "toy"
     timeout_terminal: bool = False
     """Treat the time limit as terminal (the authors' code) instead of bootstrapping on it."""
     toy: ToyConfig = ToyConfig()
     door: DoorConfig = DoorConfig()
+    point: PointConfig = PointConfig()
 
     @property
     def options(self) -> Any:

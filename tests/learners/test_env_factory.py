@@ -24,7 +24,9 @@ def test_make_env_wraps_the_toy_env_for_learners():
 
 
 def test_unknown_env_is_a_one_line_error():
-    with pytest.raises(ValueError, match=r"env.name: expected one of toy, door, got 'house'"):
+    with pytest.raises(
+        ValueError, match=r"env.name: expected one of toy, door, point, got 'house'"
+    ):
         make_env(EnvConfig(name="house"))
 
 
