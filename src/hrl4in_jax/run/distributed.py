@@ -4,6 +4,11 @@ Every process runs the same program on its own devices; together they form one m
 writes the run folder's files; checkpoints are written once per shard by orbax and restored by
 all. On CPU the cross-process collectives go through gloo.
 
+Process 0's coordinator listens where `coordinator_address` points (jax's own default is every
+interface, `[::]:port`), or at `bind_address` when given: a loopback coordinator stays
+unreachable from other machines. Under `auto` the address is JAX's to detect, so only an explicit
+`bind_address` (or JAX_COORDINATOR_BIND_ADDRESS) narrows it.
+
 Failures: a process other than 0 first waits (in Python) for the coordinator's port to accept
 connections, so a wrong or unreachable address is a one-line error after `timeout_s`. Process 0
 serves the coordinator; when the others do not all arrive within `timeout_s`, XLA itself ends
@@ -19,7 +24,7 @@ import time
 import jax
 from jax.experimental import multihost_utils
 
-from hrl4in_jax.run.run_config import DistributedConfig
+from hrl4in_jax.run.run_config import DistributedConfig, split_host_port
 
 
 def initialize(config: DistributedConfig) -> bool:
@@ -44,6 +49,9 @@ def initialize(config: DistributedConfig) -> bool:
             f"distributed.{missing[0]}: expected a value (a multi-process run needs "
             f"coordinator_address, num_processes and process_id, or --distributed.auto)"
         )
+    bind = bind_address(config, address)
+    if bind is not None and process_id == 0:
+        _check_can_listen(bind)
     if address is not None and process_id != 0:
         _wait_for_coordinator(address, config.timeout_s)
     try:
@@ -52,6 +60,7 @@ def initialize(config: DistributedConfig) -> bool:
             num_processes=num_processes,
             process_id=process_id,
             initialization_timeout=config.timeout_s,
+            coordinator_bind_address=bind,
         )
     except Exception as e:  # jax raises RuntimeError / XlaRuntimeError with long messages
         reason = (str(e).strip().splitlines() or [""])[0][:160]
@@ -61,6 +70,20 @@ def initialize(config: DistributedConfig) -> bool:
             f"within distributed.timeout_s={config.timeout_s} s ({type(e).__name__}: {reason})"
         ) from e
     return True
+
+
+def bind_address(config: DistributedConfig, address: str | None) -> str | None:
+    """Where process 0's coordinator listens: `bind_address`, JAX_COORDINATOR_BIND_ADDRESS, else
+    the coordinator's own address; None (jax's every interface) only under `auto` without one."""
+    field = "distributed.bind_address"
+    bind = config.bind_address
+    if bind is None and os.environ.get("JAX_COORDINATOR_BIND_ADDRESS"):
+        bind, field = os.environ["JAX_COORDINATOR_BIND_ADDRESS"], "JAX_COORDINATOR_BIND_ADDRESS"
+    if bind is None:
+        bind, field = address, "distributed.coordinator_address"
+    if bind is not None:
+        split_host_port(bind, field)
+    return bind
 
 
 def is_primary() -> bool:
@@ -74,15 +97,37 @@ def barrier(name: str) -> None:
         multihost_utils.sync_global_devices(name)
 
 
+def _check_can_listen(bind: str) -> None:
+    """A one-line ValueError when no address of `bind` can be listened on here (not this host's,
+    or the port taken): jaxlib's coordinator would end the process with a segfault instead."""
+    host, port = split_host_port(bind, "distributed.bind_address")
+    reasons = []
+    try:
+        found = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+    except OSError as e:
+        found, reasons = [], [e.strerror or type(e).__name__]
+    for family, kind, proto, _, where in found:
+        try:
+            with socket.socket(family, kind, proto) as probe:
+                probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                probe.bind(where)
+                return
+        except OSError as e:
+            reasons.append(e.strerror or type(e).__name__)
+    raise ValueError(
+        f"distributed.bind_address: process 0 cannot listen at {bind} "
+        f"({'; '.join(dict.fromkeys(reasons))}); pass an address of this host that is free "
+        f"as --distributed.bind-address (0.0.0.0:{port} for every interface)"
+    )
+
+
 def _wait_for_coordinator(address: str, timeout_s: int) -> None:
     """Returns once `host:port` accepts a TCP connection; ValueError after `timeout_s`."""
-    host, sep, port = address.rpartition(":")
-    if not sep or not host or not port.isdigit():
-        raise ValueError(f"distributed.coordinator_address: expected host:port, got {address!r}")
+    host, port = split_host_port(address, "distributed.coordinator_address")
     deadline = time.monotonic() + timeout_s
     while True:
         try:
-            with socket.create_connection((host.strip("[]"), int(port)), timeout=1.0):
+            with socket.create_connection((host, port), timeout=1.0):
                 return
         except OSError as e:
             if time.monotonic() >= deadline:

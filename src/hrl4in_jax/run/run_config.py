@@ -13,6 +13,14 @@ PROGRESS_MODES = ("bar", "lines", "off")
 MESH_LAYOUTS = ("envs", "seeds")
 
 
+def split_host_port(address: str, field: str) -> tuple[str, int]:
+    """`(host, port)` of `host:port` (`[v6]:port` too); a one-line ValueError naming `field`."""
+    host, sep, port = str(address).rpartition(":")
+    if not sep or not host.strip("[]") or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"{field}: expected host:port, got {address!r}")
+    return host.strip("[]"), int(port)
+
+
 @dataclasses.dataclass(frozen=True)
 class DistributedConfig:
     """One process of a multi-process run (`jax.distributed`); all unset: a single process.
@@ -23,6 +31,10 @@ class DistributedConfig:
 
     coordinator_address: str | None = None
     """host:port where process 0 serves the coordinator; the same on every process."""
+    bind_address: str | None = None
+    """host:port where process 0's coordinator listens (JAX_COORDINATOR_BIND_ADDRESS); default:
+    coordinator_address, so a loopback address stays on loopback. 0.0.0.0:PORT or [::]:PORT
+    listens on every interface."""
     num_processes: int | None = None
     process_id: int | None = None
     """0 … num_processes − 1; process 0 writes the logs and the run folder's files."""
@@ -32,6 +44,10 @@ class DistributedConfig:
     """Give up with an error when the processes have not all met within this many seconds."""
 
     def validate(self) -> DistributedConfig:
+        for name in ("coordinator_address", "bind_address"):
+            value = getattr(self, name)
+            if value is not None:
+                split_host_port(value, f"distributed.{name}")
         if (
             not isinstance(self.timeout_s, int)
             or isinstance(self.timeout_s, bool)
