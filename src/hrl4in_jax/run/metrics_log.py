@@ -6,6 +6,10 @@ Reduction over the K updates of a chunk, per seed:
 - finished-episode statistics (`success` and every `episode_*` key) are averaged over episodes,
   weighting each update by its `episodes` count (null for a seed that finished none);
 - everything else (losses, entropy, KL, lr, ...) is averaged over updates.
+
+A crash or a full disk can leave the last line torn: readers leave it out, and a resume drops it
+with the lines past its checkpoint. A damaged line before those is a one-line `MetricsLogError`
+naming the file and the line.
 """
 
 from __future__ import annotations
@@ -16,9 +20,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tensorboardX import SummaryWriter
 
 from hrl4in_jax.run.run_folder import write_atomic
+from hrl4in_jax.run.tensorboard import ScalarEvents
+
+
+class MetricsLogError(ValueError):
+    """A line of `metrics.jsonl` is damaged; the message names the file and the line."""
 
 
 def is_episode_metric(name: str) -> bool:
@@ -71,9 +79,7 @@ class MetricsLog:
             truncate_after(self.path, resume_update)
         self._file = self.path.open("a")
         purge = None if resume_env_steps is None else resume_env_steps + 1
-        self._tb = (
-            SummaryWriter(str(Path(run_dir) / "tb"), purge_step=purge) if tensorboard else None
-        )
+        self._tb = ScalarEvents(Path(run_dir) / "tb", purge_step=purge) if tensorboard else None
 
     def write(self, record: dict[str, Any]) -> None:
         """`record` holds `update`, `env_steps`, scalars and per-seed lists (one line of JSON)."""
@@ -115,12 +121,60 @@ class NullLog:
 
 
 def read_records(path: Path) -> list[dict[str, Any]]:
-    if not path.exists():
-        return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    """Every record of a `metrics.jsonl`, without a torn last line; a damaged line before it is a
+    `MetricsLogError`."""
+    lines = _parsed_lines(path)
+    if lines and lines[-1][1] is None:
+        lines = lines[:-1]
+    _raise_if_damaged(path, lines, "")
+    return [record for _, record, _ in lines]
+
+
+def last_record(path: Path, update: int) -> dict[str, Any] | None:
+    """The last whole record at or before `update`, passing over damaged lines (None if none)."""
+    good = [r for _, r, _ in _parsed_lines(path) if r is not None and r["update"] <= update]
+    return good[-1] if good else None
 
 
 def truncate_after(path: Path, update: int) -> None:
-    """Rewrites `path` without the records past `update` (atomically, through a temp file)."""
-    kept = [r for r in read_records(path) if r["update"] <= update]
+    """Rewrites `path` without the records past `update` (atomically, through a temp file).
+
+    Damaged lines after the last record kept (a torn line of a crash) go with the records past
+    `update`; one before it is a `MetricsLogError`, and the file stays as it was.
+    """
+    lines = _parsed_lines(path)
+    kept_upto = max(
+        (i for i, (_, r, _) in enumerate(lines) if r is not None and r["update"] <= update),
+        default=-1,
+    )
+    _raise_if_damaged(path, lines[: kept_upto + 1], f" before the record of update {update}")
+    kept = [r for _, r, _ in lines[: kept_upto + 1] if r["update"] <= update]
     write_atomic(path, "".join(json.dumps(r) + "\n" for r in kept))
+
+
+def _parsed_lines(path: Path) -> list[tuple[int, dict[str, Any] | None, str]]:
+    """`(line number, record or None, why not)` of each non-blank line; [] without a file."""
+    if not path.exists():
+        return []
+    out = []
+    for number, line in enumerate(path.read_bytes().split(b"\n"), start=1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+            if not isinstance(record, dict) or not isinstance(record.get("update"), int):
+                raise ValueError("not a record with an integer update")
+            out.append((number, record, ""))
+        except ValueError as e:  # JSONDecodeError and UnicodeDecodeError are ValueErrors
+            reason = (str(e).splitlines() or [""])[0][:120]
+            out.append((number, None, f"{type(e).__name__}: {reason}"))
+    return out
+
+
+def _raise_if_damaged(path: Path, lines: list, where: str) -> None:
+    for number, record, reason in lines:
+        if record is None:
+            raise MetricsLogError(
+                f"metrics_log: line {number} of {path} is damaged{where} ({reason}); "
+                f"repair or delete that line"
+            )

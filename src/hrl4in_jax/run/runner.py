@@ -24,7 +24,7 @@ from hrl4in_jax.run.metrics_log import (
     MetricsLog,
     NullLog,
     is_episode_metric,
-    read_records,
+    last_record,
     reduce_chunk,
     seed_mean,
 )
@@ -185,8 +185,7 @@ def train(
         if primary
         else NullLog()
     )
-    records = read_records(folder.metrics_path)
-    last = records[-1] if records else None
+    last = last_record(folder.metrics_path, done)
     earlier_s = _earlier_wall_s(last) if resume else 0.0
     saved = resumed_at
     status, message = "complete", ""
