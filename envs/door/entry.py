@@ -23,7 +23,7 @@ def make(config: DoorConfig):
 def pose(env: Env, s) -> dict[str, jax.Array]:
     """The joint positions, the grasp flag and the task phase (what the figures draw)."""
     grasp_eq = env.unwrapped.ids.grasp_eq
-    return {"qpos": s.data.qpos, "grasped": s.data.eq_active[grasp_eq], "phase": s.phase}
+    return {"qpos": s.data.qpos, "grasped": s.data.eq_active[..., grasp_eq], "phase": s.phase}
 
 
 ENTRY = EnvEntry(

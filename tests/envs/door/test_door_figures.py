@@ -142,3 +142,20 @@ def test_phase_figure_shows_each_panels_path_subgoals_and_door(records, model, t
 def test_phase_figure_marks_panels_an_episode_never_reached(records):
     fig = figures.phase_trajectory(records, 1)  # 6 steps: phases 1 and 2 only
     assert [ax.get_title().endswith("not reached") for ax in fig.axes] == [False, False, True, True]
+
+
+def test_the_trajectory_pose_of_a_batch_is_each_envs_own(model):
+    """`pose` (what the evaluator records) reads per env: a batch's grasp flags, not a row."""
+    from types import SimpleNamespace
+
+    from hrl4in_jax.envs.door.entry import pose
+
+    ids = DoorIds.resolve(model)
+    n = 3
+    eq_active = np.zeros((n, model.neq), bool)
+    eq_active[1, ids.grasp_eq] = True
+    data = SimpleNamespace(qpos=np.zeros((n, model.nq)), eq_active=eq_active)
+    env = SimpleNamespace(unwrapped=SimpleNamespace(ids=ids))
+    got = pose(env, SimpleNamespace(data=data, phase=np.ones(n, np.int32)))
+    assert got["grasped"].tolist() == [False, True, False]
+    assert got["qpos"].shape == (n, model.nq) and got["phase"].shape == (n,)
