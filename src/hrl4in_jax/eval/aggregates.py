@@ -4,8 +4,8 @@ written small): the interquartile mean and a percentile bootstrap interval over 
 The IQM is the mean of the seeds left after trimming the lowest and highest quarter (rounded
 down: of 7 seeds, the middle 5), rliable's `scipy.stats.trim_mean(x, 0.25)`; the interval
 resamples whole seeds with replacement, stratified by task when there are several (each task
-keeps its own seed count). Percentile intervals of these statistics lie inside the range of the data, so a success
-band never leaves [0, 1], unlike a t-interval of the mean.
+keeps its own seed count). Percentile intervals of these statistics lie inside the range of
+the data, so a success band never leaves [0, 1], unlike a t-interval of the mean.
 """
 
 from __future__ import annotations
