@@ -79,7 +79,7 @@ USAGE_ERRORS = {
     "preset": (["toy-nope"], f"preset: expected one of {', '.join(PRESETS)}, got 'toy-nope'"),
     "field": (["--ppo.bogus", "1"], "Unrecognized options: --ppo.bogus, 1"),
     "type": (["--num-envs", "many"], "Error parsing --num-envs: invalid literal for int()"),
-    "choice": (["--algo", "hac"], "invalid choice 'hac' for argument '--algo'"),
+    "choice": (["--algo", "nope"], "invalid choice 'nope' for argument '--algo'"),
 }
 
 
@@ -191,8 +191,29 @@ def test_tiny_run_then_resume_writes_every_run_file_and_matches_one_run():
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
 
 
-def test_resume_without_a_checkpoint_is_one_line(tmp_path, capsys):
-    folder = saved_run(tmp_path)
-    assert train.main(["--resume", str(folder.path)]) == 2
+def test_a_budget_past_the_int32_update_count_is_one_line_before_any_folder(tmp_path, capsys):
+    """Regression: an OverflowError traceback once the run folder existed, which then refused
+    the next attempt."""
+    run_dir = tmp_path / "run"
+    assert train.main(["toy-ppo", "--total-env-steps", str(10**14), "--run-dir", str(run_dir)]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("error: checkpoint: no checkpoint found in") and "\n" not in err
+    spu = PRESETS["toy-ppo"].config.steps_per_update
+    assert err == (
+        f"error: total_env_steps: expected at most {(2**31 - 1) * spu + spu - 1} (2147483647 "
+        f"updates of num_envs × num_steps = {spu}, the learners' int32 update count), "
+        f"got 100000000000000"
+    )
+    assert not run_dir.exists()
+    assert train.main(["toy-ppo", "--seed", str(2**32)]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "error: seed: expected an integer in 0 … 4294967295, got 4294967296"
+    )
+
+
+@pytest.mark.parametrize("where", ["file", "under_a_file"])
+def test_a_run_dir_that_is_a_file_is_one_line(tmp_path, capsys, where):
+    (tmp_path / "file").write_text("")
+    run_dir = tmp_path / "file" if where == "file" else tmp_path / "file" / "run"
+    assert train.main(["toy-ppo", "--run-dir", str(run_dir)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and err.startswith("error: run_dir: ") and str(run_dir) in err

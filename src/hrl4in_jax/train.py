@@ -76,7 +76,9 @@ def parse(args: list[str]) -> tuple[str, TrainConfig, RunConfig]:
     else:
         preset, base_train, base_run = DEFAULT_PRESET, PRESETS[DEFAULT_PRESET].config, RunConfig()
     job = _cli(args, Job(preset=first.preset, train=base_train, run=base_run))
-    return preset, job.train.validate(), job.run.validate()
+    train = job.train.validate()
+    runner.check_counters(train)
+    return preset, train, job.run.validate()
 
 
 def _cli(args: list[str], default: Job) -> Job:
@@ -96,8 +98,9 @@ def _cli(args: list[str], default: Job) -> Job:
 def prepare(preset: str, train: TrainConfig, run: RunConfig) -> tuple[RunFolder, bool]:
     """The run folder, and whether it is resumed; checks a resume against the saved config.
 
-    Of several processes only process 0 creates the folder and writes the config; all of them
-    need the same `run_dir` (on a shared file system).
+    Of several processes only process 0 creates, locks and writes the folder; all of them need
+    the same `run_dir` (on a shared file system). A folder that cannot be written is a one-line
+    error before anything is created in it.
     """
     primary = distributed.is_primary()
     if run.resume is None:
@@ -112,8 +115,10 @@ def prepare(preset: str, train: TrainConfig, run: RunConfig) -> tuple[RunFolder,
     else:
         if run.run_dir is not None and Path(run.run_dir) != Path(run.resume):
             raise ValueError("run_dir: a resumed run continues in its own folder; drop --run-dir")
-        folder = RunFolder(run.resume)
+        folder = RunFolder(run.resume, field="resume")
         check_resumable(folder.read_config()[1], train, folder.path)
+        if primary:
+            folder.lock()
     if primary:
         folder.write_config(preset, train, run)
     distributed.barrier("run folder ready")

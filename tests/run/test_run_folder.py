@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import subprocess
+import sys
 
 import pytest
 import yaml
@@ -61,11 +63,69 @@ def test_a_config_saved_before_the_per_cell_shaping_had_its_name_keeps_its_rewar
     assert folder.read_config()[1] == config
 
 
-def test_a_folder_holding_a_run_is_not_reused(tmp_path):
+def test_a_folder_holding_a_checkpoint_is_not_reused(tmp_path):
     folder = RunFolder(tmp_path / "run").create()
     folder.write_config("toy-ppo", CONFIG, RunConfig())
+    (folder.checkpoints_path / "3").mkdir(parents=True)
     with pytest.raises(ValueError, match="^run_dir: .* already holds a run; pass --resume"):
         RunFolder(tmp_path / "run").create()
+
+
+def test_a_run_that_never_committed_a_checkpoint_starts_over_in_its_folder(tmp_path):
+    """Regression: a run that died in its first chunk (or past a failed first save) left a
+    folder that every later attempt refused."""
+    folder = RunFolder(tmp_path / "run").create()
+    folder.write_config("toy-ppo", CONFIG, RunConfig())
+    folder.metrics_path.write_text('{"update": 3}\n{"upd')
+    (folder.path / "tb").mkdir()
+    (folder.path / "tb" / "events.out.tfevents.1").write_text("x")
+    (folder.checkpoints_path / "3.orbax-checkpoint-tmp").mkdir(parents=True)
+    again = RunFolder(tmp_path / "run").create()
+    assert sorted(p.name for p in again.path.iterdir()) == ["config.yaml", "run.lock"]
+
+
+def test_a_run_dir_that_is_a_file_or_under_one_is_one_line(tmp_path):
+    (tmp_path / "file").write_text("")
+    with pytest.raises(ValueError, match=r"^run_dir: .*file is a file; expected a folder$"):
+        RunFolder(tmp_path / "file").create()
+    with pytest.raises(
+        ValueError, match=r"^run_dir: cannot create .*file/run \(Not a directory\)$"
+    ):
+        RunFolder(tmp_path / "file" / "run").create()
+
+
+def test_a_folder_locked_by_another_trainer_is_one_line_and_left_alone(tmp_path):
+    folder = RunFolder(tmp_path / "run").create()
+    folder.write_config("toy-ppo", CONFIG, RunConfig())
+    folder.unlock()
+    holder = subprocess.Popen(
+        [sys.executable, "-c", HOLD_LOCK, str(folder.lock_path)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        with pytest.raises(ValueError) as error:
+            RunFolder(tmp_path / "run").create()
+        assert str(error.value) == (
+            f"run_dir: {folder.path} is in use by a running trainer (pid {holder.pid}); "
+            f"wait for it to end or stop it first"
+        )
+        assert folder.config_path.is_file()
+    finally:
+        holder.communicate("")  # lets it exit, and the kernel drop its lock
+    RunFolder(tmp_path / "run").create()  # free again
+
+
+HOLD_LOCK = """
+import fcntl, os, sys
+f = open(sys.argv[1], "a+")
+fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+f.truncate(0); f.write(f"pid {os.getpid()}\\n"); f.flush()
+print("locked", flush=True)
+sys.stdin.read()
+"""
 
 
 def test_unreadable_or_missing_config_is_a_one_line_error(tmp_path):

@@ -92,6 +92,21 @@ def test_resume_drops_log_lines_written_after_the_checkpoint(tmp_path, chunks):
     assert updates == [3, 6, 9]
 
 
+def test_resume_before_the_first_checkpoint_starts_at_update_0(tmp_path, chunks):
+    """A run killed in its first chunks (or whose first save failed) continues in its folder."""
+    config = tiny_config(6, num_seeds=2)
+    folder = RunFolder(tmp_path / "run").create()
+    folder.metrics_path.write_text(json.dumps({"update": 3, "run_wall_s": 9.0}) + '\n{"upd')
+    summary = runner.train(chunks, config, QUIET, folder, "test", resume=True)
+    assert summary["status"] == "complete" and summary["updates"] == 6
+    assert summary["run_wall_s"] == summary["wall_s"]
+    assert_trees_equal(
+        latest_state(folder, LEARNER, config)[1], uninterrupted(LEARNER, config, 6)[0]
+    )
+    updates = [json.loads(line)["update"] for line in folder.metrics_path.read_text().splitlines()]
+    assert updates == [3, 6]
+
+
 def test_seed_i_of_a_vmapped_run_equals_that_seed_alone():
     learner, config = LEARNER, tiny_config(3, num_seeds=3)
     together, _ = uninterrupted(learner, config, 3)

@@ -38,6 +38,7 @@ class Checkpoints:
         options = ocp.CheckpointManagerOptions(
             read_only=read_only,
             create=not read_only,
+            cleanup_tmp_directories=not read_only,  # the unfinished saves of a crash or full disk
             best_fn=score_of,
             best_mode="max",
             preservation_policy=AnyPreservationPolicy(

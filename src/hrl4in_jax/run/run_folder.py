@@ -5,19 +5,30 @@
 <run_dir>/tb/             TensorBoard events
 <run_dir>/checkpoints/    orbax checkpoints, one folder per saved update
 <run_dir>/summary.json    the final summary
+<run_dir>/run.lock        held (flock) by the process training in the folder
+
+A folder whose run never committed a checkpoint (it died in its first chunks) holds nothing
+that a restart would not redo: a new run may start over there, and `--resume` starts it at
+update 0. Every failure to create or write the folder is a one-line ValueError naming the path.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
+import os
+import shutil
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import yaml
 
 from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.run import config_io
 from hrl4in_jax.run.run_config import RunConfig
+
+_LOCKS: dict[Path, IO] = {}
+"""The run folders this process has locked (one lock per folder and process)."""
 
 RESUMABLE_FIELDS = ("total_env_steps", "chunk_updates")
 """Train fields a resumed run may change: the budget (to extend a run) and the chunking (which
@@ -26,24 +37,91 @@ the resume point on. Every other train field must match; run options may all cha
 
 
 class RunFolder:
-    """Paths and files of one run folder."""
+    """Paths and files of one run folder; `field` names the option it came from in errors."""
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, field: str = "run_dir"):
         self.path = Path(path)
+        self.field = field
         self.config_path = self.path / "config.yaml"
         self.metrics_path = self.path / "metrics.jsonl"
         self.summary_path = self.path / "summary.json"
         self.checkpoints_path = self.path / "checkpoints"
+        self.lock_path = self.path / "run.lock"
 
     def create(self) -> RunFolder:
-        """Makes the folder for a new run; one that already holds a run is an error."""
-        if self.config_path.exists() or self.checkpoints_path.exists():
+        """Makes the folder for a new run and locks it; a folder whose run never committed a
+        checkpoint is cleared to start over, one holding checkpoints is an error."""
+        if self.path.exists() and not self.path.is_dir():
+            raise ValueError(f"{self.field}: {self.path} is a file; expected a folder")
+        if self.has_checkpoints():
             raise ValueError(
-                f"run_dir: {self.path} already holds a run; pass --resume {self.path} "
+                f"{self.field}: {self.path} already holds a run; pass --resume {self.path} "
                 f"to continue it, or choose another --run-dir"
             )
-        self.path.mkdir(parents=True, exist_ok=True)
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise ValueError(f"{self.field}: cannot create {self.path} ({_why(e)})") from None
+        self.lock()
+        if self.config_path.exists():
+            self.clear_unstarted()
         return self
+
+    def has_checkpoints(self) -> bool:
+        """Whether a checkpoint was ever committed here (orbax renames a step's folder to its
+        number once complete; unfinished ones keep a temporary name)."""
+        try:
+            return any(p.name.isdigit() and p.is_dir() for p in self.checkpoints_path.iterdir())
+        except (FileNotFoundError, NotADirectoryError):
+            return False
+
+    def clear_unstarted(self) -> None:
+        """Removes what a run without a committed checkpoint left: its log, events, summary and
+        unfinished checkpoints, nothing a restart would not redo."""
+        if self.has_checkpoints():
+            raise ValueError(f"{self.field}: {self.path} holds checkpoints; not clearing it")
+        try:
+            for path in (self.metrics_path, self.summary_path):
+                path.unlink(missing_ok=True)
+            for folder in (self.path / "tb", self.checkpoints_path):
+                if folder.exists():
+                    shutil.rmtree(folder)
+        except OSError as e:
+            raise ValueError(
+                f"{self.field}: cannot clear {self.path} to start over ({_why(e)})"
+            ) from None
+
+    def lock(self) -> None:
+        """Holds `run.lock` while this process lives: another process training in the folder (a
+        repeated command, a concurrent --resume) is a one-line error, not two runs overwriting
+        each other. The kernel drops the lock when the process dies, even by kill -9."""
+        key = self.path.resolve()
+        if key in _LOCKS:
+            return
+        try:
+            handle = self.lock_path.open("a+")
+        except OSError as e:
+            raise ValueError(f"{self.field}: cannot write in {self.path} ({_why(e)})") from None
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.seek(0)
+            holder = handle.read().strip() or "another process"
+            handle.close()
+            raise ValueError(
+                f"{self.field}: {self.path} is in use by a running trainer ({holder}); wait for "
+                f"it to end or stop it first"
+            ) from None
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"pid {os.getpid()}\n")
+        handle.flush()
+        _LOCKS[key] = handle
+
+    def unlock(self) -> None:
+        handle = _LOCKS.pop(self.path.resolve(), None)
+        if handle is not None:
+            handle.close()
 
     def write_config(self, preset: str, train: TrainConfig, run: RunConfig) -> None:
         data = {
@@ -51,7 +129,10 @@ class RunFolder:
             "train": config_io.to_dict(train),
             "run": config_io.to_dict(run),
         }
-        write_atomic(self.config_path, yaml.safe_dump(data, sort_keys=False))
+        try:
+            write_atomic(self.config_path, yaml.safe_dump(data, sort_keys=False))
+        except OSError as e:
+            raise ValueError(f"{self.field}: cannot write {self.config_path} ({_why(e)})") from None
 
     def read_config(self) -> tuple[str, TrainConfig, RunConfig]:
         """`(preset, train, run)` as saved; a missing or unreadable file is a one-line error."""
@@ -97,6 +178,10 @@ def _with_per_cell_shaping(train: dict[str, Any]) -> dict[str, Any]:
         return train
     toy = {**toy, "shaped_reward": False, "shaping_per_cell": _OLD_SHAPED_REWARD_PER_CELL}
     return {**train, "env": {**train["env"], "toy": toy}}
+
+
+def _why(error: OSError) -> str:
+    return error.strerror or type(error).__name__
 
 
 def write_atomic(path: Path, text: str) -> None:

@@ -34,6 +34,24 @@ from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder
 from hrl4in_jax.run.stop_signal import StopOnSignal
 
+MAX_INT32 = 2**31 - 1
+MAX_SEED = 2**32 - 1
+
+
+def check_counters(config: TrainConfig) -> None:
+    """A one-line ValueError for counts that the learners' int32 counters (the update count) or
+    the 32-bit PRNG seed cannot hold, before any folder exists; jax would raise an
+    OverflowError mid-run, or a larger seed would silently repeat a smaller one."""
+    spu = config.steps_per_update
+    if config.num_updates > MAX_INT32:
+        raise ValueError(
+            f"total_env_steps: expected at most {MAX_INT32 * spu + spu - 1} ({MAX_INT32} updates "
+            f"of num_envs × num_steps = {spu}, the learners' int32 update count), "
+            f"got {config.total_env_steps}"
+        )
+    if not 0 <= config.seed <= MAX_SEED:
+        raise ValueError(f"seed: expected an integer in 0 … {MAX_SEED}, got {config.seed}")
+
 
 def seed_keys(seed: int, num_seeds: int) -> jax.Array:
     """`[N, 2]` uint32 keys; run i's key is fold_in(PRNGKey(seed), i), whatever N is."""
@@ -155,24 +173,28 @@ def train(
     `chunks` is the learner of `config` vmapped over seeds (`SeedChunks(make_train(config))`);
     its compiled chunks are reused by later calls with the same shapes.
 
+    A resumed run without a committed checkpoint (it died in its first chunks) starts at
+    update 0 in its folder, dropping the log lines and events of that attempt.
+
     The summary's `status` is `complete`, `stopped` (by `run.stop_after_updates`), `interrupted`
     (Ctrl-C or SIGTERM; the last finished chunk is saved) or `nonfinite` (nothing of that chunk
     is saved). `wall_s` is this invocation's wall-clock; `run_wall_s` (also on every log line)
     adds that of the earlier invocations, up to the checkpoint this one resumed from.
     """
+    check_counters(config)
     keys = seed_keys(config.seed, config.num_seeds)
     primary = distributed.is_primary()
     checkpoints = Checkpoints(folder.checkpoints_path, run.keep_checkpoints)
     done = 0
-    if resume:
-        latest = checkpoints.latest_step()
-        if latest is not None and latest >= config.num_updates:
-            raise ValueError(
-                f"total_env_steps: the run already did {latest} of {config.num_updates} updates; "
-                f"raise it to continue"
-            )
+    latest = checkpoints.latest_step() if resume else None
+    if latest is not None and latest >= config.num_updates:
+        raise ValueError(
+            f"total_env_steps: the run already did {latest} of {config.num_updates} updates; "
+            f"raise it to continue"
+        )
+    if latest is not None:
         done, states = checkpoints.restore(chunks.abstract_state(keys))
-    else:
+    else:  # a new run, or one resumed before its first checkpoint: from update 0
         states = chunks.init(keys)
     spu, n = config.steps_per_update, config.num_seeds
     stop_at = config.num_updates
