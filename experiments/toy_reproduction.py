@@ -4,9 +4,9 @@ the same env steps per seed, every seed evaluated on all 5184 starts, then one t
 Rows: the authors' released configuration (`authors`), the paper-table flat PPO (`ppo`) and
 HRL4IN (`paper`), a ladder that adds one of our changes at a time to the authors'
 configuration (`+smdp` … `+64-envs`), and flat PPO with the reward of the shaped rows. A unit
-of work (`units.py`) is one row's seeds `first … first + n − 1`, trained together (vmapped) into their own
-resumable run folder and evaluated into a small JSON file beside the table, so units can run on
-different machines and calls:
+of work (`units.py`) is one row's seeds `first … first + n − 1`, trained together (vmapped)
+into their own resumable run folder and evaluated into a small JSON file beside the table, so
+units can run on different machines and calls:
 
     python experiments/toy_reproduction.py --rows authors ppo                 # train + evaluate
     python experiments/toy_reproduction.py --rows authors --first-seed 3 --num-seeds 1
@@ -97,7 +97,7 @@ class Args:
     solved_threshold: float = 0.9
     report_only: bool = False
     overrides: str = ""
-    """Extra trainer flags for every row, e.g. `--overrides "--chunk-updates 5"`."""
+    """Extra trainer flags for every row, e.g. `--overrides="--chunk-updates 5"`."""
 
 
 def unit(args: Args, name: str) -> Unit:

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# One unit of the door reproduction on the device machine, time-boxed to DEADLINE seconds:
+#   ROWS="hrl4in" FIRST_SEED=0 NUM_SEEDS=5 DEADLINE=570 bash experiments/door_reproduction_gpu.sh
+# (carry .wheels, and runs/door_gpu to resume). ROWS are experiments/door_reproduction.py's row
+# names. SIGTERM makes the trainer stop after its chunk with a checkpoint. What comes back:
+# $OUT/results.tgz (the evaluated units and their figures, untar at the repository root; the
+# table is made from them with --report-only) and, per unfinished unit, its run folder as
+# $OUT/runs_<row>_<unit>.tgz when under 16 MiB (GRU-512 units are larger: give a unit few
+# enough seeds and env steps to finish in one call, e.g. ARGS="--total-env-steps 5000000").
+set -u
+DEADLINE=${DEADLINE:-570}
+source benchmarks/gpu_setup.sh
+export MUJOCO_GL=egl PYOPENGL_PLATFORM=egl  # the MP4 of each unit's best seed
+# shellcheck disable=SC2086
+timeout -s TERM -k 40 $((DEADLINE - SECONDS - 60)) python experiments/door_reproduction.py \
+  --rows ${ROWS:-hrl4in} --first-seed "${FIRST_SEED:-0}" --num-seeds "${NUM_SEEDS:-5}" \
+  ${ARGS:-} --runs-dir runs/door_gpu --out experiments/results/door > "$OUT/repro.log" 2>&1
+echo "exit $? at $SECONDS s"
+grep -v " steps/s " "$OUT/repro.log" | tail -30
+tar czf "$OUT/results.tgz" experiments/results/door 2> /dev/null
+for unit in runs/door_gpu/*/*/; do
+  [ -f "$unit/summary.json" ] && grep -q '"complete"' "$unit/summary.json" && continue
+  name="runs_$(basename "$(dirname "$unit")")_$(basename "$unit").tgz"
+  tar czf "$OUT/$name" "$unit"
+  [ "$(stat -c %s "$OUT/$name")" -lt 16000000 ] || { rm "$OUT/$name"; echo "$unit: too big to return"; }
+done
