@@ -93,6 +93,11 @@ ARM_REACH_M = 0.92
 # (50 x 0.1 s x 1 m/s) + the arm's 0.92 m in xy, the ee's 0-1.67 m height span in z. The authors'
 # ±2 over a sensor normalised by (3, 3, 0.65) m (train_hrl_gibson.py, iGibson's
 # jr_interactive_nav.yaml) is ±6 m xy, ±1.3 m z: their arena's half-width x 2 and the ee's span.
+# HAC (spec hac.md): absolute ee subgoals in the room's box, the floor of door_world.xml in x, y
+# and the arm's height span in z, judged per axis within SUBGOAL_TOLERANCE_M.
+ROOM_X_M = (-4.5, 4.5)
+ROOM_Y_M = (-3.0, 3.0)
+EE_Z_M = (0.0, SHOULDER_HEIGHT_M + ARM_REACH_M)
 SUBGOAL_HALF_RANGE_M = (
     OPTION_LENGTH * CONTROL_DT_S * BASE_MAX_SPEED_M_S + ARM_REACH_M,
     OPTION_LENGTH * CONTROL_DT_S * BASE_MAX_SPEED_M_S + ARM_REACH_M,

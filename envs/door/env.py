@@ -14,8 +14,9 @@ from mujoco import mjx
 from hrl4in_jax import mjcf
 from hrl4in_jax.envs.core import Box, Env, State, SubgoalSpace
 from hrl4in_jax.envs.door import constants as C
-from hrl4in_jax.envs.door import grasp, interface, kinematics, observations, raycast, rewards
+from hrl4in_jax.envs.door import goals, grasp, interface, kinematics, observations, raycast, rewards
 from hrl4in_jax.envs.door.ids import DoorIds
+from hrl4in_jax.envs.goal_space import GoalSpace
 
 NUM_ACTIONS = 7  # left wheel, right wheel, 5 arm joints
 
@@ -128,6 +129,11 @@ class DoorEnv(Env):
     def subgoal_space(self) -> SubgoalSpace:
         """HRL4IN's subgoal space (the end-effector xyz) and embodiment masks."""
         return interface.SUBGOAL_SPACE
+
+    @property
+    def goal_space(self) -> GoalSpace:
+        """HAC's goal space: the base's xy as the goal, absolute ee subgoals in the room."""
+        return goals.GOAL_SPACE
 
     def reset(self, key: jax.Array) -> State:
         key, yaw_key = jax.random.split(key)

@@ -16,7 +16,7 @@ from hrl4in_jax.envs.point.config import PointConfig
 from hrl4in_jax.envs.registry import ENV_NAMES
 from hrl4in_jax.envs.toy.config import ToyConfig
 
-ALGOS = ("ppo", "hrl4in")
+ALGOS = ("ppo", "hrl4in", "hac")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -159,15 +159,91 @@ class HRLConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class HACConfig:
+    """Hierarchical Actor-Critic, two levels (used when algo=hac): spec `hac.md`'s settings.
+
+    Level 1 proposes absolute subgoals in the env's subgoal box; level 0 acts for at most
+    `horizon` steps per subgoal. Rewards are 0 on a goal hit, else -1; the env's reward is only
+    logged. Both levels are deterministic MLP actors with critics bounded to [-H, 0].
+    """
+
+    horizon: int = 50
+    """H: the most steps per subgoal, subgoals per top-level sequence, the penalty and Q floor."""
+    high_horizon: int | None = None
+    """Level 1's own H (its attempt cap, penalty and Q floor); None: `horizon` (the official)."""
+    subgoal_test_prob: float = 0.3
+    """λ: the chance that a proposed subgoal is tested (level 0 greedy, penalty if missed)."""
+    subgoal_threshold: tuple[float, ...] | None = None
+    """Level 0's box test, per subgoal dim in the env's units; None: the env's."""
+    her_goals: int = 2
+    """n: hindsight goals per sequence (the final state's among them)."""
+    gamma: float = 0.98
+    hidden: tuple[int, ...] = (64, 64, 64)
+    """Hidden layer widths of every actor and critic MLP."""
+    actor_lr: float = 1e-3
+    critic_lr: float = 1e-3
+    max_grad_norm: float | None = None
+    """Global grad-norm clip of each network; None: none (the official code has none)."""
+    batch_size: int = 1024
+    grad_steps_per_1k_steps: float = 40.0
+    """Gradient steps per level per 1000 env steps collected (the official 40 per episode)."""
+    learning_starts: int = 30_000
+    """Env steps per seed collected before the first gradient step."""
+    random_action_prob: float = 0.3
+    """ρ: the chance that an exploring level acts uniformly at random."""
+    action_noise: float = 0.2
+    """Level 0's Gaussian noise std, as a share of each action's half-range."""
+    subgoal_noise: float = 0.2
+    """Level 1's Gaussian noise std, as a share of each subgoal dim's half-range."""
+    buffer_episodes: int = 500
+    """Replay size in episodes: level 0 holds this × min(max_steps, H0·H1) rows, level 1 this ×
+    H1 rows, split evenly over the envs (FIFO per env)."""
+
+    @property
+    def top_horizon(self) -> int:
+        """H1: level 1's horizon."""
+        return self.horizon if self.high_horizon is None else self.high_horizon
+
+    def validate(self) -> None:
+        _check_positive_int("hac.horizon", self.horizon)
+        if self.high_horizon is not None:
+            _check_positive_int("hac.high_horizon", self.high_horizon)
+        for name in ("subgoal_test_prob", "gamma", "random_action_prob"):
+            _check_unit_interval(f"hac.{name}", getattr(self, name))
+        for i, v in enumerate(self.subgoal_threshold or ()):
+            _check_positive_float(f"hac.subgoal_threshold[{i}]", v)
+        for name in ("her_goals", "batch_size", "buffer_episodes"):
+            _check_positive_int(f"hac.{name}", getattr(self, name))
+        if not self.hidden:
+            raise ValueError("hac.hidden: expected at least one layer width, got ()")
+        for i, width in enumerate(self.hidden):
+            _check_positive_int(f"hac.hidden[{i}]", width)
+        for name in ("actor_lr", "critic_lr", "grad_steps_per_1k_steps"):
+            _check_positive_float(f"hac.{name}", getattr(self, name))
+        if self.max_grad_norm is not None:
+            _check_positive_float("hac.max_grad_norm", self.max_grad_norm)
+        if not isinstance(self.learning_starts, int) or self.learning_starts < 0:
+            raise ValueError(
+                "hac.learning_starts: expected a non-negative integer, "
+                f"got {self.learning_starts!r}"
+            )
+        for name in ("action_noise", "subgoal_noise"):
+            value = getattr(self, name)
+            if not 0 <= value < float("inf"):
+                raise ValueError(f"hac.{name}: expected a finite number >= 0, got {value!r}")
+
+
+@dataclasses.dataclass(frozen=True)
 class TrainConfig:
     """One training run: env, learner, budget, seeds, and the run folder's cadence."""
 
-    algo: Literal["ppo", "hrl4in"] = "ppo"
+    algo: Literal["ppo", "hrl4in", "hac"] = "ppo"
     env: EnvConfig = EnvConfig()
     network: NetworkConfig = NetworkConfig()
     ppo: PPOConfig = PPOConfig()
     """Flat PPO, or HRL4IN's low level."""
     hrl: HRLConfig = HRLConfig()
+    hac: HACConfig = HACConfig()
     num_envs: int = 64
     num_steps: int = 256
     """Rollout length per update, per env."""
@@ -204,6 +280,13 @@ class TrainConfig:
         validate_ppo("ppo", self.ppo, self.num_envs)
         if self.algo == "hrl4in":
             self.hrl.validate(self.num_envs)
+        if self.algo == "hac":
+            self.hac.validate()
+            if self.env.timeout_terminal:
+                raise ValueError(
+                    "env.timeout_terminal: HAC bootstraps on time limits (only a goal hit ends "
+                    "a value); expected False"
+                )
         if self.seed < 0:
             raise ValueError(f"seed: expected a non-negative integer, got {self.seed}")
         if self.num_updates < 1:

@@ -1,5 +1,5 @@
-"""Named training presets: data, not code paths. Adding one is one entry in `TOY_PRESETS` or
-`DOOR_PRESETS` (together `PRESETS`).
+"""Named training presets: data, not code paths. Adding one is one entry in `TOY_PRESETS`,
+`DOOR_PRESETS` or `POINT_PRESETS` (together `PRESETS`).
 
 `python -m hrl4in_jax.train PRESET [--field value ...]` starts from the preset and applies the
 overrides; `python -m hrl4in_jax.train` alone runs `DEFAULT_PRESET`.
@@ -9,8 +9,16 @@ from __future__ import annotations
 
 import dataclasses
 
-from hrl4in_jax.config import EnvConfig, HRLConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.config import (
+    EnvConfig,
+    HACConfig,
+    HRLConfig,
+    NetworkConfig,
+    PPOConfig,
+    TrainConfig,
+)
 from hrl4in_jax.envs.door.config import DoorConfig
+from hrl4in_jax.envs.point.config import PointConfig
 from hrl4in_jax.envs.toy.config import ToyConfig
 
 
@@ -225,7 +233,43 @@ DOOR_PRESETS: dict[str, Preset] = {
         "door-hrl4in without the progress reward (r_progress weight 0): the paper's ablation",
         _door_ablation(reward_progress=0.0),
     ),
+    # spec hac.md's parity settings (HACConfig's defaults: H 50, λ 0.3, 2 hindsight goals,
+    # γ 0.98, 3×64 MLPs, batch 1024, 40 gradient steps per 1000 env steps, 500 episodes stored,
+    # the 0.05 m subgoal box) on 64 envs × 1000 steps, door-hrl4in's env steps; no depth image.
+    "door-hac": Preset(
+        "HAC on the door env, the HAC spec's parity settings (H 50, 64 envs × 1000, 50M steps)",
+        TrainConfig(
+            algo="hac",
+            env=EnvConfig(name="door", door=DoorConfig(depth_resolution=None)),
+            hac=HACConfig(),
+            num_envs=64,
+            num_steps=1000,
+            total_env_steps=50_000_000,  # 781 updates
+            chunk_updates=10,
+        ),
+    ),
 }
-PRESETS: dict[str, Preset] = {**TOY_PRESETS, **DOOR_PRESETS}
+
+# HAC's sanity check: the point env, solved on a laptop CPU in under a minute (the learner's CPU
+# test trains this preset). Twice the official gradient steps per env step: every seed of 6
+# tried reached greedy success >= 0.95 by 100 updates (1 of 6 not with 40 per 1000).
+POINT_PRESETS: dict[str, Preset] = {
+    "point-hac": Preset(
+        "HAC on the point env (H 10, 8 envs × 50), solved in under a minute on a laptop CPU",
+        TrainConfig(
+            algo="hac",
+            env=EnvConfig(name="point", point=PointConfig(max_steps=50)),
+            hac=HACConfig(
+                horizon=10, batch_size=256, grad_steps_per_1k_steps=80.0, learning_starts=0
+            ),
+            ppo=PPOConfig(num_minibatches=1),
+            num_envs=8,
+            num_steps=50,
+            total_env_steps=40_000,  # 100 updates
+            chunk_updates=20,
+        ),
+    ),
+}
+PRESETS: dict[str, Preset] = {**TOY_PRESETS, **DOOR_PRESETS, **POINT_PRESETS}
 
 DEFAULT_PRESET = "toy-hrl4in-quick"

@@ -26,7 +26,11 @@ class LearnerEntry:
     policy_params: Callable[[Any], Any]
 
 
-_MODULES = {"ppo": "hrl4in_jax.learners.ppo", "hrl4in": "hrl4in_jax.learners.hrl4in"}
+_MODULES = {
+    "ppo": "hrl4in_jax.learners.ppo",
+    "hrl4in": "hrl4in_jax.learners.hrl4in",
+    "hac": "hrl4in_jax.learners.hac",
+}
 
 
 def entry(algo: str) -> LearnerEntry:
