@@ -80,3 +80,13 @@ def test_a_step_moves_both_networks_only_when_active():
         assert any(not np.array_equal(a, b) for a, b in diff)
     assert -H <= float(metrics["q_min"]) <= float(metrics["q_max"]) <= 0.0
     assert float(metrics["target_min"]) >= -H and float(metrics["target_max"]) <= 0.0
+
+
+def test_a_step_that_did_not_run_reports_zeros():
+    level = _level()
+    optimizer = make_optimizer(1e9)
+    params = init_params(level, jax.random.key(5), jnp.zeros(2), jnp.zeros(1))
+    opt = {k: optimizer.init(v) for k, v in params.items()}
+    items = _items(jax.random.key(6), -jnp.ones(B), jnp.zeros(B, bool), jnp.zeros(B, bool))
+    _, _, metrics = level_step(level, optimizer, params, opt, items, jnp.bool_(False))
+    assert all(float(v) == 0.0 for v in metrics.values())

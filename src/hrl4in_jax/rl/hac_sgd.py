@@ -54,7 +54,8 @@ def level_step(
     items: Items,
     active: jax.Array,
 ) -> tuple[dict, dict, dict[str, jax.Array]]:
-    """One critic step then one actor step on `items`; nothing changes where not `active`."""
+    """One critic step then one actor step on `items`; nothing changes where not `active` (and
+    the metrics are 0 there)."""
     target = critic_targets(level, params, items)
 
     def critic_loss(critic_params):
@@ -87,6 +88,8 @@ def level_step(
         "target_max": jnp.max(target),
         **item_metrics(items),
     }
+    # 0 where the step did not run (an empty ring's draws are meaningless)
+    metrics = {k: jnp.where(active, v, 0.0) for k, v in metrics.items()}
     return new_params, new_opt, metrics
 
 
