@@ -217,3 +217,15 @@ def test_a_run_dir_that_is_a_file_is_one_line(tmp_path, capsys, where):
     assert train.main(["toy-ppo", "--run-dir", str(run_dir)]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and err.startswith("error: run_dir: ") and str(run_dir) in err
+
+
+def test_the_closing_report_repeats_a_divergence_warning():
+    summary = dict(status="complete", env_steps_per_seed=64, success=[1.0], success_mean=1.0,
+                   run_dir="runs/x", message="", divergence=None)  # fmt: skip
+    assert train.report(summary) == (
+        "complete: 64 env steps per seed, success rate 1.000 (per seed: 1.00); run folder runs/x"
+    )
+    summary["divergence"] = {"update": 3, "message": "the run looks diverged at update 3 (...)"}
+    assert train.report(summary).splitlines()[1:] == [
+        "warning: the run looks diverged at update 3 (...)"
+    ]

@@ -3,7 +3,9 @@
 The preset gives every field's default and the flags override them (`--ppo.lr 3e-4`,
 `--num-seeds 7`). `--resume RUN_DIR` starts from that run's saved config instead and continues
 its trajectory from the latest checkpoint. Bad input exits with code 2 and one line naming the
-field; a run stopped by non-finite values exits with code 1, one stopped by Ctrl-C or SIGTERM
+field (a run folder that cannot be written, a run too large for the device's memory included);
+a run stopped by non-finite values exits with code 1, one whose folder stopped taking writes (a
+full disk: free space and --resume) with 74 and one line, one stopped by Ctrl-C or SIGTERM
 (after saving its last finished chunk) with 130.
 """
 
@@ -21,7 +23,7 @@ import jax
 import tyro
 
 from hrl4in_jax.config import TrainConfig
-from hrl4in_jax.learners.registry import make_learner
+from hrl4in_jax.learners.registry import entry, make_learner
 from hrl4in_jax.presets import DEFAULT_PRESET, PRESETS
 from hrl4in_jax.run import distributed, runner
 from hrl4in_jax.run.checkpoints import CheckpointError
@@ -30,10 +32,11 @@ from hrl4in_jax.run.placement import make_placement
 from hrl4in_jax.run.restore_echoes import drop_failed_restore_echoes
 from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder, check_resumable
+from hrl4in_jax.run.write_errors import drop_failed_save_echoes
 
 PresetName = Literal[tuple(PRESETS)]  # type: ignore[valid-type]
 
-EXIT_CODES = {"nonfinite": 1, "interrupted": 130}
+EXIT_CODES = {"nonfinite": 1, "write_failed": 74, "interrupted": 130}
 """Exit codes of runs that did not finish; 0 for `complete` and `stopped`, 2 for bad input."""
 
 
@@ -134,14 +137,18 @@ def main(argv: list[str] | None = None) -> int:
         placement.check(train)
         learner = make_learner(train)
         folder, resume = prepare(preset, train, run)
-        chunks = runner.SeedChunks(learner, placement)
+        params_of = entry(train.algo).policy_params
+        chunks = runner.SeedChunks(learner, placement, params_of=params_of)
         summary = runner.train(chunks, train, run, folder, preset, resume)
     except (ValueError, CheckpointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     if distributed.is_primary():
         print(json.dumps(summary))
-        print(report(summary))
+        if summary["status"] == "write_failed":
+            print(f"error: {summary['message']}", file=sys.stderr)
+        else:
+            print(report(summary))
     return EXIT_CODES.get(summary["status"], 0)
 
 
@@ -155,9 +162,12 @@ def report(summary: dict) -> str:
         f"{summary['status']}: {summary['env_steps_per_seed']:,} env steps per seed, "
         f"success rate {mean_text} (per seed: {per_seed}); run folder {summary['run_dir']}"
     )
-    return text + (f"\n{summary['message']}" if summary["message"] else "")
+    text += f"\n{summary['message']}" if summary["message"] else ""
+    divergence = summary.get("divergence")
+    return text + (f"\nwarning: {divergence['message']}" if divergence else "")
 
 
 if __name__ == "__main__":
     drop_failed_restore_echoes()
+    drop_failed_save_echoes()
     sys.exit(main())

@@ -147,12 +147,24 @@ def test_nonfinite_metric_alone_also_stops():
     assert runner.nonfinite_metrics({"nonfinite": np.array([[0, 0]])}) == []
 
 
-def test_resume_of_a_finished_run_names_the_budget_field(tmp_path, chunks):
+def test_resume_of_a_run_killed_after_its_final_checkpoint_rewrites_its_summary(tmp_path, chunks):
+    """Regression: such a run had no summary.json and --resume refused ("already did 3 of 3")."""
     config = tiny_config(3, num_seeds=2)
     folder = RunFolder(tmp_path / "run").create()
-    runner.train(chunks, config, QUIET, folder, "test")
-    with pytest.raises(ValueError, match=r"^total_env_steps: the run already did 3 of 3"):
-        runner.train(chunks, config, QUIET, folder, "test", resume=True)
+    whole = runner.train(chunks, config, QUIET, folder, "test")
+    folder.summary_path.unlink()  # as if killed between the final checkpoint and the summary
+    again = runner.train(chunks, config, QUIET, folder, "test", resume=True)
+    assert json.loads(folder.summary_path.read_text()) == again
+    assert again["status"] == "complete" and "summary is rewritten" in again["message"]
+    timing = ("message", "wall_s", "run_wall_s", "compile_s", "steps_per_s")
+    assert {k: v for k, v in again.items() if k not in timing} == {
+        k: v for k, v in whole.items() if k not in timing
+    }
+    last = json.loads(folder.metrics_path.read_text().splitlines()[-1])
+    assert again["run_wall_s"] == last["run_wall_s"] and again["steps_per_s"] is None
+    shorter = dataclasses.replace(config, total_env_steps=16)
+    with pytest.raises(ValueError, match=r"^total_env_steps: the run already did 3 updates, more "):
+        runner.train(chunks, shorter, QUIET, folder, "test", resume=True)
 
 
 def signalling_learner(at_update: int):
@@ -207,3 +219,32 @@ def test_a_chunk_out_of_device_memory_is_one_line_naming_the_batch_and_keeps_the
     assert message.startswith("num_envs: one chunk of updates does not fit in device memory")
     assert "allocate 36.29GiB)" in message and "num_minibatches" in message and "\n" not in message
     assert Checkpoints(folder.checkpoints_path, keep=3).steps() == [3]
+
+
+def test_a_run_diverging_short_of_nan_is_a_warning_and_in_the_summary(tmp_path, capsys):
+    """Regression: lr 1e6 trained to value loss 2e11 and weights 8e6, reported "complete"."""
+    config = tiny_config(6, num_seeds=2)
+    wild = runner.SeedChunks(make_fake_learner(lr=1e5), params_of=lambda s: s["params"])
+    folder = RunFolder(tmp_path / "run").create()
+    stop = dataclasses.replace(QUIET, stop_after_updates=3)
+    first = runner.train(wild, config, stop, folder, "t")
+    assert first["divergence"]["update"] == 3
+    message = first["divergence"]["message"]
+    assert message.startswith("the run looks diverged at update 3 (loss/total ")
+    assert "> 1e+08 (seeds 0, 1); largest |parameter| " in message
+    assert "> 1e+04 (seeds 0, 1)); " in message and "lower the learning rate" in message
+    assert capsys.readouterr().err.strip().splitlines() == [f"warning: {message}"]
+    second = runner.train(wild, config, QUIET, folder, "t", resume=True)
+    assert second["status"] == "complete" and second["divergence"] == first["divergence"]
+    assert capsys.readouterr().err == ""  # warned once, where it began
+    record = json.loads(folder.metrics_path.read_text().splitlines()[-1])
+    assert min(record["param_max_abs"]) > 1e4
+
+
+def test_a_healthy_run_reports_no_divergence(tmp_path, chunks):
+    folder = RunFolder(tmp_path / "run").create()
+    healthy = runner.SeedChunks(LEARNER, params_of=lambda s: s["params"])
+    summary = runner.train(healthy, tiny_config(3, num_seeds=2), QUIET, folder, "t")
+    assert summary["divergence"] is None
+    record = json.loads(folder.metrics_path.read_text().splitlines()[-1])
+    assert 0 < max(record["param_max_abs"]) < 10

@@ -18,7 +18,7 @@ from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.learners.registry import make_learner
 from hrl4in_jax.run.checkpoints import CheckpointError, Checkpoints
 from hrl4in_jax.run.run_folder import RunFolder
-from hrl4in_jax.run.runner import SeedChunks, seed_keys
+from hrl4in_jax.run.seed_chunks import SeedChunks, seed_keys
 
 CHECKPOINT_CHOICES = ("latest", "best")
 

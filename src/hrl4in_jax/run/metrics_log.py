@@ -2,7 +2,8 @@
 
 A learner returns one flat dict of scalars per update; a chunk stacks them to `[N seeds, K]`.
 Reduction over the K updates of a chunk, per seed:
-- `episodes` is summed; the counters `env_steps` and `update` take the last value;
+- `episodes` is summed; the counters `env_steps` and `update`, and `param_max_abs` (the
+  chunk's end), take the last value;
 - finished-episode statistics (`success` and every `episode_*` key) are averaged over episodes,
   weighting each update by its `episodes` count (null for a seed that finished none);
 - everything else (losses, entropy, KL, lr, ...) is averaged over updates.
@@ -41,7 +42,7 @@ def reduce_chunk(stacked: dict[str, np.ndarray]) -> dict[str, list[float | None]
         v = np.asarray(values, np.float64)  # [N, K]
         if name == "episodes":
             seeds = v.sum(axis=1)
-        elif name in ("env_steps", "update"):
+        elif name in ("env_steps", "update", "param_max_abs"):
             seeds = v[:, -1]
         elif is_episode_metric(name) and "episodes" in stacked:
             total = episodes.sum(axis=1)
@@ -130,10 +131,9 @@ def read_records(path: Path) -> list[dict[str, Any]]:
     return [record for _, record, _ in lines]
 
 
-def last_record(path: Path, update: int) -> dict[str, Any] | None:
-    """The last whole record at or before `update`, passing over damaged lines (None if none)."""
-    good = [r for _, r, _ in _parsed_lines(path) if r is not None and r["update"] <= update]
-    return good[-1] if good else None
+def records_upto(path: Path, update: int) -> list[dict[str, Any]]:
+    """The whole records at or before `update`, passing over damaged lines."""
+    return [r for _, r, _ in _parsed_lines(path) if r is not None and r["update"] <= update]
 
 
 def truncate_after(path: Path, update: int) -> None:

@@ -14,12 +14,13 @@ update 0. Every failure to create or write the folder is a one-line ValueError n
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import json
 import os
 import shutil
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 import yaml
 
@@ -27,7 +28,7 @@ from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.run import config_io
 from hrl4in_jax.run.run_config import RunConfig
 
-_LOCKS: dict[Path, IO] = {}
+_LOCKS: dict[Path, int] = {}
 """The run folders this process has locked (one lock per folder and process)."""
 
 RESUMABLE_FIELDS = ("total_env_steps", "chunk_updates")
@@ -67,13 +68,18 @@ class RunFolder:
             self.clear_unstarted()
         return self
 
-    def has_checkpoints(self) -> bool:
-        """Whether a checkpoint was ever committed here (orbax renames a step's folder to its
-        number once complete; unfinished ones keep a temporary name)."""
+    def checkpoint_steps(self) -> list[int]:
+        """The updates of the committed checkpoints, read from the folder (orbax renames a
+        step's folder to its number once complete; unfinished ones keep a temporary name)."""
         try:
-            return any(p.name.isdigit() and p.is_dir() for p in self.checkpoints_path.iterdir())
+            found = [p for p in self.checkpoints_path.iterdir() if p.name.isdigit() and p.is_dir()]
         except (FileNotFoundError, NotADirectoryError):
-            return False
+            return []
+        return sorted(int(p.name) for p in found)
+
+    def has_checkpoints(self) -> bool:
+        """Whether a checkpoint was ever committed here."""
+        return bool(self.checkpoint_steps())
 
     def clear_unstarted(self) -> None:
         """Removes what a run without a committed checkpoint left: its log, events, summary and
@@ -99,29 +105,27 @@ class RunFolder:
         if key in _LOCKS:
             return
         try:
-            handle = self.lock_path.open("a+")
+            fd = os.open(self.lock_path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as e:
             raise ValueError(f"{self.field}: cannot write in {self.path} ({_why(e)})") from None
         try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
-            handle.seek(0)
-            holder = handle.read().strip() or "another process"
-            handle.close()
+            holder = os.pread(fd, 100, 0).decode(errors="replace").strip() or "another process"
+            os.close(fd)
             raise ValueError(
                 f"{self.field}: {self.path} is in use by a running trainer ({holder}); wait for "
                 f"it to end or stop it first"
             ) from None
-        handle.seek(0)
-        handle.truncate()
-        handle.write(f"pid {os.getpid()}\n")
-        handle.flush()
-        _LOCKS[key] = handle
+        with contextlib.suppress(OSError):  # who holds it, for that message (a full disk may not)
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"pid {os.getpid()}\n".encode(), 0)
+        _LOCKS[key] = fd
 
     def unlock(self) -> None:
-        handle = _LOCKS.pop(self.path.resolve(), None)
-        if handle is not None:
-            handle.close()
+        fd = _LOCKS.pop(self.path.resolve(), None)
+        if fd is not None:
+            os.close(fd)
 
     def write_config(self, preset: str, train: TrainConfig, run: RunConfig) -> None:
         data = {
@@ -187,8 +191,12 @@ def _why(error: OSError) -> str:
 def write_atomic(path: Path, text: str) -> None:
     """Writes through a temporary file and a rename, so a crash never leaves half a file."""
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+    try:
+        tmp.write_text(text)
+        tmp.replace(path)
+    except OSError:
+        tmp.unlink(missing_ok=True)  # a full disk leaves no half-written temp file behind
+        raise
 
 
 def check_resumable(saved: TrainConfig, new: TrainConfig, run_dir: Path) -> None:

@@ -4,145 +4,40 @@ One program `jax.jit(jax.vmap(chunk))` runs K updates for N seeds and is compile
 for a shorter final chunk when K does not divide the run). Between chunks the host reduces the
 metrics, logs them, checks that everything is finite and saves checkpoints. A chunk with a
 non-finite metric or train-state leaf is dropped: the run stops and its checkpoints stay as they
-were.
+were. Losses or parameters past sane bounds (`divergence`) are a warning; a failed write of the
+run folder (a full disk) stops the run with one line (`write_errors`), keeping what is committed.
 """
 
 from __future__ import annotations
 
+import contextlib
+import sys
 import time
+from collections.abc import Callable
 from typing import Any
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
 from hrl4in_jax.config import TrainConfig
-from hrl4in_jax.learners.api import Learner, run_updates
 from hrl4in_jax.run import distributed
 from hrl4in_jax.run.checkpoints import Checkpoints
+from hrl4in_jax.run.divergence import divergence_message, divergence_signs
 from hrl4in_jax.run.metrics_log import (
     MetricsLog,
     NullLog,
     is_episode_metric,
-    last_record,
+    records_upto,
     reduce_chunk,
     seed_mean,
 )
-from hrl4in_jax.run.placement import Placement, make_placement
 from hrl4in_jax.run.progress import ProgressDisplay
 from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder
+from hrl4in_jax.run.seed_chunks import SeedChunks, check_counters, seed_keys
+
+__all__ = ["SeedChunks", "check_counters", "nonfinite_metrics", "seed_keys", "train"]
 from hrl4in_jax.run.stop_signal import StopOnSignal
-
-MAX_INT32 = 2**31 - 1
-MAX_SEED = 2**32 - 1
-
-
-def check_counters(config: TrainConfig) -> None:
-    """A one-line ValueError for counts that the learners' int32 counters (the update count) or
-    the 32-bit PRNG seed cannot hold, before any folder exists; jax would raise an
-    OverflowError mid-run, or a larger seed would silently repeat a smaller one."""
-    spu = config.steps_per_update
-    if config.num_updates > MAX_INT32:
-        raise ValueError(
-            f"total_env_steps: expected at most {MAX_INT32 * spu + spu - 1} ({MAX_INT32} updates "
-            f"of num_envs × num_steps = {spu}, the learners' int32 update count), "
-            f"got {config.total_env_steps}"
-        )
-    if not 0 <= config.seed <= MAX_SEED:
-        raise ValueError(f"seed: expected an integer in 0 … {MAX_SEED}, got {config.seed}")
-
-
-def seed_keys(seed: int, num_seeds: int) -> jax.Array:
-    """`[N, 2]` uint32 keys; run i's key is fold_in(PRNGKey(seed), i), whatever N is."""
-    base = jax.random.PRNGKey(seed)
-    return jax.vmap(lambda i: jax.random.fold_in(base, i))(jnp.arange(num_seeds))
-
-
-def finite_per_seed(train_state: Any) -> jax.Array:
-    """`[N]` bool: every float leaf of each seed's train state is finite."""
-    leaves = [x for x in jax.tree.leaves(train_state) if jnp.issubdtype(x.dtype, jnp.inexact)]
-    flags = [jnp.isfinite(x).all(axis=tuple(range(1, x.ndim))) for x in leaves]
-    return jnp.stack(flags).all(axis=0) if flags else jnp.ones((), bool)
-
-
-class SeedChunks:
-    """The learner over seeds: `init(keys)` (seed by seed) and `run(states, k)` (vmapped), each
-    compiled once.
-
-    The states live on `placement`'s mesh (default: the first device alone); metrics and the
-    finite flags come back replicated, so every process can read them.
-    """
-
-    def __init__(self, learner: Learner, placement: Placement | None = None):
-        self._learner = learner
-        self.placement = placement or make_placement(1)
-        # Seeds one after another (same values as vmap): under vmap the orthogonal inits become
-        # batched LAPACK QRs, and jaxlib 0.10's CPU runtime deadlocks when two of them split
-        # their batch over an intra-op pool that they both occupy (2 cores, 4+ seeds, Dense 256).
-        self._init = lambda keys: jax.lax.map(learner.init, keys)
-        self._compiled: dict[int, Any] = {}
-        self.compile_s = 0.0
-
-    @property
-    def compiled_lengths(self) -> list[int]:
-        """Chunk lengths compiled so far (one, plus a shorter final chunk if K does not divide)."""
-        return sorted(self._compiled)
-
-    def shardings(self, keys: jax.Array) -> Any:
-        """The sharding of every leaf of the seed-stacked train state."""
-        return self._shardings_of(jax.eval_shape(self._init, keys))
-
-    def _shardings_of(self, abstract: Any) -> Any:
-        return self.placement.state_shardings(abstract, self._learner.env_batched(abstract))
-
-    def init(self, keys: jax.Array) -> Any:
-        """Fresh states, laid out on the mesh as restored checkpoints are, so that a fresh and a
-        resumed run lower to the same program (and share a compilation cache)."""
-        keys = jax.device_put(np.asarray(keys), self.placement.replicated)
-        return jax.jit(self._init, out_shardings=self.shardings(keys))(keys)
-
-    def abstract_state(self, keys: jax.Array) -> Any:
-        """Shapes, dtypes and shardings of `init(keys)` without running it (for restoring)."""
-        abstract = jax.eval_shape(self._init, keys)
-        return jax.tree.map(
-            lambda a, s: jax.ShapeDtypeStruct(a.shape, a.dtype, sharding=s),
-            abstract,
-            self._shardings_of(abstract),
-        )
-
-    def run(self, states: Any, num_updates: int) -> tuple[Any, dict[str, np.ndarray], np.ndarray]:
-        """`(states, metrics [N, K] on the host, finite [N])` after `num_updates` updates."""
-        try:
-            if num_updates not in self._compiled:
-                start = time.perf_counter()
-                chunk = lambda s: _chunk(self._learner, s, num_updates)
-                shardings = jax.tree.map(lambda x: x.sharding, states)
-                out = (shardings, self.placement.replicated, self.placement.replicated)
-                compiled = jax.jit(chunk, in_shardings=(shardings,), out_shardings=out)
-                self._compiled[num_updates] = compiled.lower(states).compile()
-                self.compile_s += time.perf_counter() - start
-            states, metrics, finite = self._compiled[num_updates](states)
-        except jax.errors.JaxRuntimeError as e:
-            if "RESOURCE_EXHAUSTED" not in str(e):
-                raise
-            raise ValueError(_out_of_memory_message(e)) from e
-        return states, jax.device_get(metrics), np.asarray(finite)
-
-
-def _out_of_memory_message(error: Exception) -> str:
-    """One line for a chunk that does not fit in device memory: what XLA said, and what to lower."""
-    said = next((line for line in str(error).splitlines() if "memory" in line.lower()), "")
-    said = said.split(" [", 1)[0].removeprefix("RESOURCE_EXHAUSTED: ").strip().rstrip(".")
-    return (
-        f"num_envs: one chunk of updates does not fit in device memory ({said}); lower num_envs, "
-        f"num_steps or num_seeds, or raise the num_minibatches of each level"
-    )
-
-
-def _chunk(learner: Learner, states: Any, num_updates: int):
-    states, metrics = jax.vmap(lambda s: run_updates(learner, s, num_updates))(states)
-    return states, metrics, finite_per_seed(states)
+from hrl4in_jax.run.write_errors import WriteError, checkpoint_what, quiet_failed_saves
 
 
 def nonfinite_metrics(raw: dict[str, np.ndarray]) -> list[str]:
@@ -174,12 +69,16 @@ def train(
     its compiled chunks are reused by later calls with the same shapes.
 
     A resumed run without a committed checkpoint (it died in its first chunks) starts at
-    update 0 in its folder, dropping the log lines and events of that attempt.
+    update 0 in its folder, dropping the log lines and events of that attempt; one whose last
+    checkpoint is its final update (killed before its summary) only rewrites the summary.
 
     The summary's `status` is `complete`, `stopped` (by `run.stop_after_updates`), `interrupted`
-    (Ctrl-C or SIGTERM; the last finished chunk is saved) or `nonfinite` (nothing of that chunk
-    is saved). `wall_s` is this invocation's wall-clock; `run_wall_s` (also on every log line)
-    adds that of the earlier invocations, up to the checkpoint this one resumed from.
+    (Ctrl-C or SIGTERM; the last finished chunk is saved), `nonfinite` (nothing of that chunk
+    is saved) or `write_failed` (a write of the run folder failed, e.g. a full disk; what was
+    committed stays). `divergence` names the first chunk whose losses or parameters passed
+    the bounds of `divergence`, else None. `wall_s` is this invocation's wall-clock;
+    `run_wall_s` (also on every log line) adds that of the earlier invocations, up to the
+    checkpoint this one resumed from.
     """
     check_counters(config)
     keys = seed_keys(config.seed, config.num_seeds)
@@ -187,11 +86,13 @@ def train(
     checkpoints = Checkpoints(folder.checkpoints_path, run.keep_checkpoints)
     done = 0
     latest = checkpoints.latest_step() if resume else None
-    if latest is not None and latest >= config.num_updates:
+    if latest is not None and latest > config.num_updates:
         raise ValueError(
-            f"total_env_steps: the run already did {latest} of {config.num_updates} updates; "
-            f"raise it to continue"
+            f"total_env_steps: the run already did {latest} updates, more than the "
+            f"{config.num_updates} of this budget; raise it to continue"
         )
+    if latest is not None and latest == config.num_updates:
+        return _finished_summary(checkpoints, config, folder, preset, latest)
     if latest is not None:
         done, states = checkpoints.restore(chunks.abstract_state(keys))
     else:  # a new run, or one resumed before its first checkpoint: from update 0
@@ -201,92 +102,223 @@ def train(
     if run.stop_after_updates is not None:
         stop_at = min(stop_at, done + run.stop_after_updates)
     resumed_at = done if resume else None
-    resumed_env_steps = None if resumed_at is None else done * spu
-    log = (
-        MetricsLog(folder.path, run.log_tensorboard, resumed_at, resumed_env_steps)
-        if primary
-        else NullLog()
-    )
-    last = last_record(folder.metrics_path, done)
-    earlier_s = _earlier_wall_s(last) if resume else 0.0
+    earlier = records_upto(folder.metrics_path, done) if resume else []
+    earlier_s = _earlier_wall_s(earlier[-1] if earlier else None)
     saved = resumed_at
-    status, message = "complete", ""
+    status, message, failure = "complete", "", None
+    divergence = first_divergence(earlier)
     start, run_s, chunk_index = time.perf_counter(), 0.0, 0
     mode = run.progress if primary else "off"
     display = ProgressDisplay(mode, config.num_updates * spu, done * spu, n)
-    stop, caught = StopOnSignal(), False
-    try:
+    stop, caught, log, last = StopOnSignal(), False, NullLog(), earlier[-1] if earlier else None
+    with quiet_failed_saves():
         try:
-            with display, stop:
-                while done < stop_at and not stop.requested:
-                    k = min(config.chunk_updates, stop_at - done)
-                    compile_before, chunk_start = chunks.compile_s, time.perf_counter()
-                    new_states, raw, finite = chunks.run(states, k)
-                    chunk_s = time.perf_counter() - chunk_start
-                    chunk_s -= chunks.compile_s - compile_before
-                    bad = nonfinite_metrics(raw)
-                    if bad or not finite.all():
-                        status = "nonfinite"
-                        message = _nonfinite_message(done, k, bad, finite, saved, folder)
-                        break
-                    states, done, chunk_index = new_states, done + k, chunk_index + 1
-                    run_s += chunk_s
-                    wall_s = time.perf_counter() - start
-                    last = {
-                        "update": done,
-                        "env_steps": done * spu,
-                        "wall_s": round(wall_s, 3),
-                        "run_wall_s": round(earlier_s + wall_s, 3),
-                        "chunk_s": round(chunk_s, 4),
-                        "steps_per_s": round(k * spu * n / chunk_s, 1),
-                    }
-                    last.update((m, v) for m, v in reduce_chunk(raw).items() if m not in last)
-                    log.write(last)
-                    ret, success = _scores(last)
-                    average_rate = (done - (resumed_at or 0)) * spu * n / run_s
-                    display.update(done * spu, average_rate, ret, success)
-                    if chunk_index % run.checkpoint_every == 0 or done == stop_at:
-                        checkpoints.save(done, states, success, ret)
-                        saved = done
-        except KeyboardInterrupt:  # a second Ctrl-C, mid-chunk: the last finished chunk is whole
-            caught = True
-        if (caught or stop.requested) and status != "nonfinite":
-            status, message = "interrupted", f"interrupted after update {done}; --resume continues"
-            if done != saved:
-                ret, success = _scores(last)
-                checkpoints.save(done, states, success, ret)
-    finally:
-        checkpoints.wait()
-        log.close()
-    if status == "complete" and done < config.num_updates:
+            try:
+                if primary:
+                    resumed_steps = None if resumed_at is None else done * spu
+                    log = _written(
+                        folder.metrics_path,
+                        MetricsLog,
+                        folder.path,
+                        run.log_tensorboard,
+                        resumed_at,
+                        resumed_steps,
+                    )
+                with display, stop:
+                    while done < stop_at and not stop.requested:
+                        k = min(config.chunk_updates, stop_at - done)
+                        compile_before, chunk_start = chunks.compile_s, time.perf_counter()
+                        new_states, raw, finite = chunks.run(states, k)
+                        chunk_s = time.perf_counter() - chunk_start
+                        chunk_s -= chunks.compile_s - compile_before
+                        bad = nonfinite_metrics(raw)
+                        if bad or not finite.all():
+                            status = "nonfinite"
+                            message = _nonfinite_message(done, k, bad, finite, saved, folder)
+                            break
+                        states, done, chunk_index = new_states, done + k, chunk_index + 1
+                        run_s += chunk_s
+                        wall_s = time.perf_counter() - start
+                        last = {
+                            "update": done,
+                            "env_steps": done * spu,
+                            "wall_s": round(wall_s, 3),
+                            "run_wall_s": round(earlier_s + wall_s, 3),
+                            "chunk_s": round(chunk_s, 4),
+                            "steps_per_s": round(k * spu * n / chunk_s, 1),
+                        }
+                        last.update((m, v) for m, v in reduce_chunk(raw).items() if m not in last)
+                        _written(folder.metrics_path, log.write, last)
+                        if divergence is None and (divergence := first_divergence([last])):
+                            _warn(divergence["message"], primary)
+                        ret, success = _scores(last)
+                        average_rate = (done - (resumed_at or 0)) * spu * n / run_s
+                        display.update(done * spu, average_rate, ret, success)
+                        if chunk_index % run.checkpoint_every == 0 or done == stop_at:
+                            _save(checkpoints, done, states, last, saved)
+                            saved = done
+            except KeyboardInterrupt:  # a second Ctrl-C mid-chunk: the last finished one is whole
+                caught = True
+            if (caught or stop.requested) and status != "nonfinite":
+                status = "interrupted"
+                message = f"interrupted after update {done}; --resume continues"
+                if done != saved:
+                    _save(checkpoints, done, states, last, saved)
+                    saved = done
+        except WriteError as e:
+            failure = e
+        finally:
+            failure = _finish_writes(checkpoints, log, folder, saved, failure)
+    committed = folder.checkpoint_steps()
+    if failure is not None:
+        status, message = "write_failed", failure.message(_last(committed), folder.path)
+    elif status == "complete" and done < config.num_updates:
         status = "stopped"
         message = f"stopped after update {done} of {config.num_updates}; --resume to continue"
-    last, trained = last or {}, done - (resumed_at or 0)
-    wall_s = time.perf_counter() - start
+    trained, wall_s = done - (resumed_at or 0), time.perf_counter() - start
+    best = checkpoints.best_step()
     summary = {
+        **_summary_head(status, message, preset, folder, config, done),
+        "wall_s": round(wall_s, 3),
+        "run_wall_s": round(earlier_s + wall_s, 3),
+        "compile_s": round(chunks.compile_s, 3),
+        "steps_per_s": round(trained * spu * n / run_s, 1) if run_s > 0 else None,
+        **_summary_scores(last),
+        "latest_checkpoint": _last(committed),
+        "best_checkpoint": best if best in committed else None,
+        "divergence": divergence,
+    }
+    _close(checkpoints)
+    return _write_summary(folder, summary, primary)
+
+
+def first_divergence(records: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """`{"update", "message"}` of the first log record past the divergence bounds, else None."""
+    for record in records:
+        signs = divergence_signs(record)
+        if signs:
+            return {
+                "update": record["update"],
+                "message": divergence_message(record["update"], signs),
+            }
+    return None
+
+
+def _written(path: Any, write: Callable, *args: Any) -> Any:
+    """`write(*args)`; an OSError becomes a `WriteError` naming its file (else `path`)."""
+    try:
+        return write(*args)
+    except OSError as e:
+        raise WriteError(str(e.filename or path), e) from e
+
+
+def _save(
+    checkpoints: Checkpoints, step: int, states: Any, record: dict | None, pending: int | None
+) -> None:
+    """Starts saving `step`; orbax raises here what failed in the save still `pending`."""
+    ret, success = _scores(record)
+    try:
+        checkpoints.save(step, states, success, ret)
+    except Exception as e:  # orbax and tensorstore raise many types for a failed write
+        raise WriteError(checkpoint_what(e, checkpoints.directory, pending or step), e) from e
+
+
+def _finish_writes(
+    checkpoints: Checkpoints,
+    log: MetricsLog | NullLog,
+    folder: RunFolder,
+    pending: int | None,
+    failure: WriteError | None,
+) -> WriteError | None:
+    """Waits for the saves in flight and closes the log; the first failed write, if any (an
+    exception already on its way out is left to go on)."""
+    try:
+        checkpoints.wait()
+    except Exception as e:  # orbax re-raises the failure of its save threads here
+        failure = failure or WriteError(checkpoint_what(e, checkpoints.directory, pending), e)
+    try:
+        log.close()
+    except OSError as e:
+        failure = failure or WriteError(str(folder.metrics_path), e)
+    return failure
+
+
+def _close(checkpoints: Checkpoints) -> None:
+    """Closes orbax's manager; after a failed save it raises that again (reported already)."""
+    with contextlib.suppress(Exception):
+        checkpoints.close()
+
+
+def _warn(message: str, primary: bool) -> None:
+    if primary:
+        print(f"warning: {message}", file=sys.stderr, flush=True)
+
+
+def _write_summary(folder: RunFolder, summary: dict[str, Any], primary: bool) -> dict[str, Any]:
+    """Writes `summary.json` (process 0); when that write alone fails, the summary returned
+    says so (the CLI prints it)."""
+    if not primary:
+        return summary
+    try:
+        folder.write_summary(summary)
+    except OSError as e:
+        if summary["status"] != "write_failed":
+            failure = WriteError(str(folder.summary_path), e)
+            summary["status"] = "write_failed"
+            summary["message"] = failure.message(summary["latest_checkpoint"], folder.path)
+    return summary
+
+
+def _finished_summary(
+    checkpoints: Checkpoints, config: TrainConfig, folder: RunFolder, preset: str, step: int
+) -> dict[str, Any]:
+    """The summary of a run resumed after its final checkpoint (killed before it wrote its
+    summary): rewritten from the log record of that update, nothing trained."""
+    records = records_upto(folder.metrics_path, step)
+    last = records[-1] if records else None
+    message = f"the run had done all {step} updates; its summary is rewritten"
+    summary = {
+        **_summary_head("complete", message, preset, folder, config, step),
+        "wall_s": 0.0,
+        "run_wall_s": _earlier_wall_s(last),
+        "compile_s": 0.0,
+        "steps_per_s": None,
+        **_summary_scores(last),
+        "latest_checkpoint": step,
+        "best_checkpoint": checkpoints.best_step(),
+        "divergence": first_divergence(records),
+    }
+    _close(checkpoints)
+    return _write_summary(folder, summary, distributed.is_primary())
+
+
+def _summary_head(
+    status: str, message: str, preset: str, folder: RunFolder, config: TrainConfig, done: int
+) -> dict[str, Any]:
+    return {
         "status": status,
         "message": message,
         "preset": preset,
         "run_dir": str(folder.path),
         "updates": done,
         "num_updates": config.num_updates,
-        "env_steps_per_seed": done * spu,
-        "num_seeds": n,
-        "wall_s": round(wall_s, 3),
-        "run_wall_s": round(earlier_s + wall_s, 3),
-        "compile_s": round(chunks.compile_s, 3),
-        "steps_per_s": round(trained * spu * n / run_s, 1) if run_s > 0 else None,
+        "env_steps_per_seed": done * config.steps_per_update,
+        "num_seeds": config.num_seeds,
+    }
+
+
+def _summary_scores(last: dict[str, Any] | None) -> dict[str, Any]:
+    last = last or {}
+    return {
         "success": last.get("success"),
         "success_mean": _json_float(_scores(last)[1]),
         "episode_return": last.get("episode_return"),
         "episode_length": last.get("episode_length"),
-        "latest_checkpoint": checkpoints.latest_step(),
-        "best_checkpoint": checkpoints.best_step(),
     }
-    checkpoints.close()
-    if primary:
-        folder.write_summary(summary)
-    return summary
+
+
+def _last(steps: list[int]) -> int | None:
+    return steps[-1] if steps else None
 
 
 def _earlier_wall_s(record: dict[str, Any] | None) -> float:
