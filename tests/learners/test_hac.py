@@ -127,3 +127,19 @@ def test_door_hac_preset_keeps_the_spec_parity_settings():
     assert config.env.max_steps == 1000 and not config.env.timeout_terminal
     assert config.num_updates * config.steps_per_update >= 49_900_000
     assert grad_steps_per_update(config) == 2560  # spec 9.5: 40 × 64 envs × 1000 steps / 1000
+
+
+def test_the_evaluated_policy_proposes_every_h_steps_without_a_cap(learner, start):
+    # subgoals are never reached (a tiny box), so each lasts H = 3 steps; 4 proposals in the
+    # 10 steps although training caps a top-level sequence at high_horizon = 2 attempts
+    config = dataclasses.replace(
+        SMALL,
+        env=EnvConfig(name="point", point=PointConfig(max_steps=10, goal_radius=1e-6)),
+        hac=dataclasses.replace(SMALL.hac, high_horizon=2, subgoal_threshold=(1e-9, 1e-9)),
+    )
+    records = evaluate_learned(
+        config, ENTRY.policy_params(start), True, episodes=3, keep_trajectory=True
+    )
+    decisions = np.asarray(records["traj/decision"])
+    assert decisions.tolist() == [[True, False, False] * 3 + [True]] * 3
+    assert np.all(records["length"] == 10) and np.all(records["options"] == 4)
