@@ -1,6 +1,7 @@
 """Batch evaluation: the BFS optimum, a plain-Python reference, determinism, seeds, run folders."""
 
 import dataclasses
+import errno
 import hashlib
 import json
 import shutil
@@ -303,3 +304,76 @@ def test_bad_arguments_give_one_line_errors(args, capsys):
     assert cli.main(args) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and "\n" not in err
+
+
+def _never_evaluated(*args, **kwargs):
+    raise AssertionError("evaluated before --out was checked")
+
+
+@pytest.mark.parametrize("managed", ["config.yaml", "metrics.jsonl", "checkpoints/1/x.json"])
+def test_out_may_not_be_a_run_folder_file(run_dir, managed, monkeypatch, capsys):
+    """Regression: `--out RUN/config.yaml` overwrote the config, and the run could not resume."""
+    monkeypatch.setattr(cli, "evaluate_run", _never_evaluated)
+    before = _snapshot(run_dir)
+    assert cli.main([str(run_dir), "--out", str(run_dir / managed)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        f"error: out: {run_dir / managed} is {managed.split('/')[0]!r} of the run folder "
+        f"{run_dir.resolve()}; evaluation writes no run folder file, pass another --out"
+    )
+    assert _snapshot(run_dir) == before
+
+
+@pytest.mark.parametrize("case", ["under a file", "a folder"])
+def test_an_unwritable_out_is_one_line_before_evaluating(run_dir, tmp_path, case, monkeypatch,
+                                                         capsys):  # fmt: skip
+    """Regression: it failed only after the whole evaluation, losing it."""
+    monkeypatch.setattr(cli, "evaluate_run", _never_evaluated)
+    (tmp_path / "file").write_text("")
+    out = tmp_path / "file" / "eval.json" if case == "under a file" else tmp_path
+    assert cli.main([str(run_dir), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    expected = "is a file, not a folder)" if case == "under a file" else "is a folder; expected"
+    assert err.startswith("error: out: ") and expected in err and "\n" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+@pytest.mark.parametrize(
+    "error",
+    [
+        jax.errors.JaxRuntimeError(
+            "RESOURCE_EXHAUSTED: Out of memory while trying to allocate 9.50GiB. [name='x']"
+        ),
+        MemoryError("Unable to allocate 32.0 GiB for an array with shape (8589934592,)"),
+    ],
+    ids=["device", "host"],
+)
+def test_an_evaluation_out_of_memory_is_one_line_naming_what_to_lower(
+    run_dir, tmp_path, error, monkeypatch, capsys
+):
+    def out_of_memory(*args, **kwargs):
+        raise error
+
+    monkeypatch.setattr(cli, "evaluate_run", out_of_memory)
+    assert cli.main([str(run_dir), "--out", str(tmp_path / "e.json")]) == 2
+    err = capsys.readouterr().err.strip()
+    said = "Out of memory while trying to allocate 9.50GiB" if "GiB." in str(error) else str(error)
+    assert err == (
+        f"error: episodes: the evaluation does not fit in memory ({said}); lower --episodes, "
+        f"or evaluate one seed at a time with --seed-index"
+    )
+
+
+def test_a_failed_write_of_out_after_the_evaluation_is_one_line_with_the_table(
+    run_dir, tmp_path, monkeypatch, capsys
+):
+    def full_disk(path, text):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(cli, "write_atomic", full_disk)
+    out = tmp_path / "e.json"
+    assert cli.main([str(run_dir), "--episodes", "8", "--out", str(out)]) == 74
+    captured = capsys.readouterr()
+    assert "success [95% CI]" in captured.out
+    assert captured.err.strip() == f"error: out: cannot write {out} (No space left on device)"
+    assert not out.exists()

@@ -4,7 +4,10 @@ Restores a run folder's latest (or best, or a given) checkpoint, evaluates every
 `--seed-index i`) in one jitted program, prints a table and writes the summaries to `--out`
 (default `eval.json` in the current directory: evaluation never writes into the run folder).
 On the toy env the default is every one of the 5184 starts; elsewhere 100 random-start episodes.
-Bad input exits with code 2 and one line naming what is wrong.
+Bad input exits with code 2 and one line naming what is wrong: an `--out` that is one of a run
+folder's own files (its config, log, summary, lock, events or checkpoints) or that cannot be
+written (checked before evaluating), an evaluation that does not fit in memory. A write of
+`--out` that fails after the evaluation (a full disk) exits with 74, the table printed.
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ from hrl4in_jax.eval.batch import evaluate_run
 from hrl4in_jax.eval.run_loading import LoadedRun, load_run
 from hrl4in_jax.run.cli_parse import parse_cli
 from hrl4in_jax.run.restore_echoes import drop_failed_restore_echoes
+from hrl4in_jax.run.run_folder import MANAGED_FILES, write_atomic
+from hrl4in_jax.run.seed_chunks import is_out_of_memory, memory_said
 
 
 @dataclasses.dataclass(frozen=True)
@@ -109,28 +114,67 @@ def report(run: LoadedRun, args: EvalArgs, summaries: list[dict[str, Any]]) -> d
     }
 
 
+def check_out(out: Path) -> None:
+    """A one-line ValueError for an `--out` that would overwrite a run folder's own file, or
+    that cannot be written: it is tried (a temporary file beside it) before any evaluation."""
+    resolved = out.resolve()
+    for folder in resolved.parents:
+        if (folder / "config.yaml").is_file():  # a run folder
+            managed = resolved.relative_to(folder).parts[0]
+            if managed in MANAGED_FILES:
+                raise ValueError(
+                    f"out: {out} is {managed!r} of the run folder {folder}; evaluation writes "
+                    f"no run folder file, pass another --out"
+                )
+            break
+    if out.is_dir():
+        raise ValueError(f"out: {out} is a folder; expected a file to write the summaries to")
+    existing = next(p for p in (out.parent, *out.parent.parents) if p.exists())
+    if not existing.is_dir():
+        raise ValueError(f"out: cannot write {out} ({existing} is a file, not a folder)")
+    probe = out.with_name(out.name + ".tmp")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise ValueError(f"out: cannot write {out} ({e.strerror or type(e).__name__})") from None
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Runs the CLI; returns the exit code (0 done, 2 bad input)."""
+    """Runs the CLI; returns the exit code (0 done, 2 bad input, 74 `--out` not written)."""
     try:
         args = parse_cli(
             EvalArgs, sys.argv[1:] if argv is None else argv, prog="python -m hrl4in_jax.evaluate"
         )
-        run = load_run(args.run_dir, args.checkpoint)
-        _, summaries = evaluate_run(
-            run,
-            args.greedy,
-            episodes=args.episodes,
-            seed_index=args.seed_index,
-            key=jax.random.PRNGKey(args.key),
-        )
+        out = Path(args.out)
+        check_out(out)
+        try:
+            run = load_run(args.run_dir, args.checkpoint)
+            _, summaries = evaluate_run(
+                run,
+                args.greedy,
+                episodes=args.episodes,
+                seed_index=args.seed_index,
+                key=jax.random.PRNGKey(args.key),
+            )
+        except (MemoryError, jax.errors.JaxRuntimeError) as e:
+            if not is_out_of_memory(e):
+                raise
+            raise ValueError(
+                f"episodes: the evaluation does not fit in memory ({memory_said(e)}); lower "
+                f"--episodes, or evaluate one seed at a time with --seed-index"
+            ) from e
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     result = _json_ready(report(run, args, summaries))
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=2) + "\n")
     print(table(summaries, result["seeds"]))
+    try:
+        write_atomic(out, json.dumps(result, indent=2) + "\n")
+    except OSError as e:
+        print(f"error: out: cannot write {out} ({e.strerror or type(e).__name__})", file=sys.stderr)
+        return 74
     print(
         f"{'greedy' if args.greedy else 'stochastic'} policy of {run.path} at update {run.step}; "
         f"summaries in {out}"

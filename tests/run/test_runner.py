@@ -216,7 +216,7 @@ def test_a_chunk_out_of_device_memory_is_one_line_naming_the_batch_and_keeps_the
     with pytest.raises(ValueError) as error:
         runner.train(full, config, QUIET, folder, "t", resume=True)
     message = str(error.value)
-    assert message.startswith("num_envs: one chunk of updates does not fit in device memory")
+    assert message.startswith("num_envs: one chunk of updates does not fit in memory (Out of")
     assert "allocate 36.29GiB)" in message and "num_minibatches" in message and "\n" not in message
     assert Checkpoints(folder.checkpoints_path, keep=3).steps() == [3]
 

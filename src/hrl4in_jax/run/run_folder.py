@@ -28,6 +28,9 @@ from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.run import config_io
 from hrl4in_jax.run.run_config import RunConfig
 
+MANAGED_FILES = ("config.yaml", "metrics.jsonl", "summary.json", "run.lock", "tb", "checkpoints")
+"""What a run folder holds of its own (the names above), which nothing else may write."""
+
 _LOCKS: dict[Path, int] = {}
 """The run folders this process has locked (one lock per folder and process)."""
 

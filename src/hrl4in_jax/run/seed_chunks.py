@@ -1,9 +1,10 @@
 """The learner over seeds: one compiled program for a chunk of K updates of N seeds.
 
 `SeedChunks` vmaps a learner's `init` and `update` over seeds and compiles a chunk once per
-length; the runner (`runner.train`) drives it and does the I/O between chunks. A chunk that does
-not fit in device memory is a one-line ValueError naming what to lower. `check_counters` refuses
-budgets and seeds the learners' 32-bit counters cannot hold, before anything is created.
+length; the runner (`runner.train`) drives it and does the I/O between chunks. A train state or
+chunk that does not fit in memory (device or host) is a one-line ValueError naming what to
+lower. `check_counters` refuses budgets and seeds the learners' 32-bit counters cannot hold,
+before anything is created.
 """
 
 from __future__ import annotations
@@ -95,7 +96,12 @@ class SeedChunks:
         """Fresh states, laid out on the mesh as restored checkpoints are, so that a fresh and a
         resumed run lower to the same program (and share a compilation cache)."""
         keys = jax.device_put(np.asarray(keys), self.placement.replicated)
-        return jax.jit(self._init, out_shardings=self.shardings(keys))(keys)
+        try:
+            return jax.jit(self._init, out_shardings=self.shardings(keys))(keys)
+        except (MemoryError, jax.errors.JaxRuntimeError) as e:
+            if not is_out_of_memory(e):
+                raise
+            raise ValueError(_out_of_memory_message(e, "the train states do not fit")) from e
 
     def abstract_state(self, keys: jax.Array) -> Any:
         """Shapes, dtypes and shardings of `init(keys)` without running it (for restoring)."""
@@ -118,20 +124,31 @@ class SeedChunks:
                 self._compiled[num_updates] = compiled.lower(states).compile()
                 self.compile_s += time.perf_counter() - start
             states, metrics, finite = self._compiled[num_updates](states)
-        except jax.errors.JaxRuntimeError as e:
-            if "RESOURCE_EXHAUSTED" not in str(e):
+            return states, jax.device_get(metrics), np.asarray(finite)
+        except (MemoryError, jax.errors.JaxRuntimeError) as e:
+            if not is_out_of_memory(e):
                 raise
-            raise ValueError(_out_of_memory_message(e)) from e
-        return states, jax.device_get(metrics), np.asarray(finite)
+            raise ValueError(_out_of_memory_message(e, "one chunk of updates does not fit")) from e
 
 
-def _out_of_memory_message(error: Exception) -> str:
-    """One line for a chunk that does not fit in device memory: what XLA said, and what to lower."""
+def is_out_of_memory(error: BaseException) -> bool:
+    """XLA's RESOURCE_EXHAUSTED (device, or the host's for the CPU backend) or numpy's
+    MemoryError. (The kernel's OOM killer ends a process with SIGKILL, which nothing sees.)"""
+    return isinstance(error, MemoryError) or "RESOURCE_EXHAUSTED" in str(error)
+
+
+def memory_said(error: BaseException) -> str:
+    """What XLA or numpy said about the allocation, in one line."""
     said = next((line for line in str(error).splitlines() if "memory" in line.lower()), "")
-    said = said.split(" [", 1)[0].removeprefix("RESOURCE_EXHAUSTED: ").strip().rstrip(".")
+    said = said or (str(error).splitlines() or [""])[0] or type(error).__name__
+    return said.split(" [", 1)[0].removeprefix("RESOURCE_EXHAUSTED: ").strip().rstrip(".")
+
+
+def _out_of_memory_message(error: BaseException, what: str) -> str:
+    """One line for a run that does not fit in memory: what XLA said, and what to lower."""
     return (
-        f"num_envs: one chunk of updates does not fit in device memory ({said}); lower num_envs, "
-        f"num_steps or num_seeds, or raise the num_minibatches of each level"
+        f"num_envs: {what} in memory ({memory_said(error)}); lower "
+        f"num_envs, num_steps or num_seeds, or raise the num_minibatches of each level"
     )
 
 
