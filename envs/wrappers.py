@@ -37,6 +37,8 @@ class AutoReset(Wrapper):
     fresh one from the key chain; learners call it, vmapped, once per rollout, outside the step
     scan. Between refreshes an env whose episodes end twice restarts both from the same prepared
     start. Wrappers outside this one pass `refresh` through (`Wrapper` delegates it).
+
+    `restart(state, where)` ends episodes on a learner's demand after a step (see there).
     """
 
     def __init__(self, env: Env, cached: bool = False):
@@ -72,6 +74,26 @@ class AutoReset(Wrapper):
         if self.cached:
             info["next_start"] = start
         return stepped.replace(env_state=env_state, obs=obs, info=info)
+
+    def restart(self, state: State, where: jax.Array) -> State:
+        """One unbatched env's state with its episode ended where `where`, as a truncation: a
+        learner's own limit (HAC's cap on top-level attempts) applied after a step. `truncated`
+        is set, `info["final_obs"]` keeps the observation the episode ended on, and the
+        `env_state` and `obs` become a fresh start: the prepared one (cached mode) or a reset
+        from the key chain (which then advances by one split). A state whose step already ended
+        its episode (and so restarted) is left as it is."""
+        cut = where & ~state.done
+        if self.cached:
+            start, key = state.info["next_start"], state.info["key"]
+        else:
+            start = self._reset_from(state.info["key"])
+            key = start.info["key"]
+        return state.replace(
+            env_state=_select(cut, start.env_state, state.env_state),
+            obs=_select(cut, start.obs, state.obs),
+            truncated=state.truncated | cut,
+            info=dict(state.info, key=key),
+        )
 
     def _reset_from(self, key: jax.Array) -> State:
         fresh = self.env.reset(key)
@@ -120,3 +142,24 @@ class EpisodeStats(Wrapper):
             running_length=jnp.where(done, 0, length),
         )
         return stepped.replace(metrics=metrics, info=info)
+
+    def restart(self, state: State, where: jax.Array) -> State:
+        """The inner `restart` (see `AutoReset.restart`), with the episode it ends recorded as
+        finished here: its return, length and success so far."""
+        cut = where & ~state.done
+        inner = self.env.restart(state, where)
+        old = state.metrics
+        success = old.get("success", state.terminated)
+        metrics = dict(
+            inner.metrics,
+            episode_done=old["episode_done"] | cut,
+            episode_return=jnp.where(cut, state.info["running_return"], old["episode_return"]),
+            episode_length=jnp.where(cut, state.info["running_length"], old["episode_length"]),
+            episode_success=jnp.where(cut, success, old["episode_success"]),
+        )
+        info = dict(
+            inner.info,
+            running_return=jnp.where(cut, 0.0, state.info["running_return"]),
+            running_length=jnp.where(cut, 0, state.info["running_length"]),
+        )
+        return inner.replace(metrics=metrics, info=info)

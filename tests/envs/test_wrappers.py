@@ -186,3 +186,46 @@ def test_refresh_passes_through_episode_stats():
     assert float(refreshed.info["running_length"]) == 1
     assert set(refreshed.info) == set(state.info)
     assert not np.array_equal(*_arrays((refreshed.info["key"], state.info["key"])))
+
+
+def test_restart_ends_the_episode_as_a_truncation_from_the_key_chain():
+    toy = ToyEnv()
+    env = AutoReset(toy)
+    state = jax.jit(env.step)(_at(env, 3, 2, 0, 5, 6), jnp.asarray(FORWARD))
+    restart = jax.jit(env.restart)
+    cut = restart(state, jnp.bool_(True))
+    fresh = toy.reset(state.info["key"])
+    assert bool(cut.truncated) and not bool(cut.terminated)
+    _assert_bitwise_equal(cut.env_state, fresh.env_state)
+    _assert_bitwise_equal(cut.obs, fresh.obs)
+    _assert_bitwise_equal(cut.info["final_obs"], state.obs)  # what the episode ended on
+    _assert_bitwise_equal(cut.info["key"], fresh.info["key"])
+    kept = restart(state, jnp.bool_(False))
+    assert not bool(kept.truncated)
+    _assert_bitwise_equal((kept.env_state, kept.obs), (state.env_state, state.obs))
+
+
+def test_restart_leaves_a_step_that_ended_its_episode_and_swaps_a_cached_start_in():
+    toy = ToyEnv(max_steps=1)
+    env = AutoReset(toy, cached=True)
+    state = env.reset(jax.random.key(9))
+    done = jax.jit(env.step)(state, jnp.asarray(TURN_LEFT))  # truncated, restarted already
+    again = jax.jit(env.restart)(done, jnp.bool_(True))
+    _assert_bitwise_equal(again, done)
+    cut = jax.jit(env.restart)(state, jnp.bool_(True))
+    _assert_bitwise_equal(cut.env_state, state.info["next_start"].env_state)
+    _assert_bitwise_equal(cut.info["key"], state.info["key"])  # a cached restart takes no key
+
+
+def test_episode_stats_records_a_restarted_episode():
+    env = EpisodeStats(AutoReset(ToyEnv()))
+    states = _run(env, _at(env, 3, 2, 0, 5, 6), [TURN_LEFT, TURN_LEFT])
+    cut = jax.jit(env.restart)(states[-1], jnp.bool_(True))
+    assert bool(cut.metrics["episode_done"]) and bool(cut.truncated)
+    assert int(cut.metrics["episode_length"]) == 2 and not bool(cut.metrics["episode_success"])
+    assert float(cut.metrics["episode_return"]) == pytest.approx(
+        float(states[-1].info["running_return"])
+    )
+    assert float(cut.info["running_return"]) == 0 and int(cut.info["running_length"]) == 0
+    kept = jax.jit(env.restart)(states[-1], jnp.bool_(False))
+    assert not bool(kept.metrics["episode_done"]) and int(kept.info["running_length"]) == 2

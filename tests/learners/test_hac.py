@@ -112,7 +112,8 @@ def test_point_hac_preset_solves_the_point_env_for_several_seeds():
     records = evaluate_learned(config, params, True, episodes=200, seed_axis=True)
     success = records["success"].mean(axis=1)  # [seeds], greedy, the top level uncapped
     assert np.all(success >= 0.9), success
-    assert np.all(np.nanmean(metrics["low/subgoal_hit_rate"][:, -10:], axis=1) > 0.3)
+    hits = np.asarray(metrics["low/subgoal_hit_rate"])  # [seeds, updates], while exploring
+    assert np.all(hits[:, -10:].mean(axis=1) > 2 * hits[:, :10].mean(axis=1))
 
 
 def test_door_hac_preset_keeps_the_spec_parity_settings():

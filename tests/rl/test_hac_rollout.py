@@ -113,3 +113,11 @@ def test_high_rows_hold_each_segments_hindsight_action_and_penalty(rollout):
         )
     assert penalties > 0 and hits > 0  # the rules above were exercised
     assert int(records["penalty"].sum()) == penalties
+
+
+def test_every_top_level_sequence_end_ends_the_episode(rollout):
+    # H1 = 2 attempts of at most 3 steps: the cap ends episodes before the env's 7-step limit
+    _, env_metrics, records = rollout
+    np.testing.assert_array_equal(records["sequence_end"], env_metrics["episode_done"])
+    lengths = env_metrics["episode_length"][env_metrics["episode_done"]]
+    assert np.any(lengths < 7) and np.all(lengths <= H0 * H1)

@@ -6,16 +6,12 @@ and the attempt count of its top-level sequence. Every step both actors run for 
 row per step to its ring; a segment ends on a subgoal hit, on the end goal, at the episode's end
 or after H0 steps, and then level 1 appends one row (its hindsight action: the subgoal if hit,
 else the subgoal-space point reached) and both close what ended. A top-level sequence ends at
-the episode's end, on the end goal, or after H1 attempts.
+the episode's end, on the end goal, or after H1 attempts, and so does the episode (the env's
+`restart`, a truncation: the official code's training episodes end there too).
 
 Exploration (training): level 1 always explores; level 0 explores unless its subgoal is being
 tested (drawn with probability λ at each proposal). Exploring: with probability ρ a uniform
 random action in the box, else the actor's plus Gaussian noise, clipped to the box.
-
-Deviation: the official code ends a training episode after H1 attempts; here only the top-level
-sequence closes there and the env runs on to its own end with a new sequence from the current
-state (the env API has no reset on demand). With the door's H = 50 and its 1000-step limit this
-changes nothing unless subgoals are hit in under 20 steps on average.
 """
 
 from __future__ import annotations
@@ -188,6 +184,9 @@ def hac_step(setup: HACSetup, params: tuple[Any, Any], c: HACCarry) -> tuple[HAC
     attempts = c.seq_attempts + seg_end.astype(jnp.int32)
     seq_end = seg_end & (done | hit_high | (attempts >= setup.high_horizon))
     high_ring = row_ring.close(high_ring, seq_end, seq_start, attempts, setup.high_horizon)
+    # the attempt cap (or an end goal the env does not terminate on) ends the episode too
+    nxt = jax.vmap(setup.env.restart)(nxt, seq_end)
+    done = nxt.done
 
     distance = jnp.minimum(c.min_goal_distance, jnp.linalg.norm(at_goal - goal_now, axis=-1))
     record = {
