@@ -208,6 +208,59 @@ def test_a_read_only_folder_is_one_line_and_resumes_once_writable(small_disk, mo
     assert_exact(run_dir)
 
 
+REAL = ["toy-ppo", "--num-envs", "4", "--num-steps", "8", "--network.hidden-size", "8",
+        "--network.gru-size", "8", "--ppo.num-minibatches", "2", "--ppo.update-epochs", "1",
+        "--total-env-steps", "128", "--chunk-updates", "2", "--progress", "off"]  # fmt: skip
+
+
+@background.job
+def full_disk_cli(folder: Path) -> dict | str:
+    """The real CLI and learner in their own processes (orbax's reports at exit included): 2
+    updates, a resume on a disk with room for the log but not a checkpoint, one after freeing."""
+    if os.geteuid() != 0:
+        return "a full disk needs a small tmpfs, and only root can mount one"
+    disk = folder / "disk"
+    disk.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=3m", "tmpfs", str(disk)])
+    if mounted.returncode:
+        return "cannot mount a tmpfs here"
+    env = dict(
+        background.package_flags_env(),
+        JAX_COMPILATION_CACHE_DIR=str(folder / "xla"),
+        JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS="0",
+    )
+    cli = [sys.executable, "-m", "hrl4in_jax.train"]
+    run_dir, more = disk / "run", ["--stop-after-updates", "100"]
+    try:
+        runs = {"first": background.run([*cli, *REAL, "--run-dir", str(run_dir),
+                                         "--stop-after-updates", "2"], 300, env=env)}  # fmt: skip
+        filler = fill(disk, 40 << 10)
+        runs["full"] = background.run([*cli, "--resume", str(run_dir), *more], 300, env=env)
+        runs["committed"] = RunFolder(run_dir).checkpoint_steps()
+        filler.unlink()
+        runs["freed"] = background.run([*cli, "--resume", str(run_dir), *more], 300, env=env)
+        runs["summary"] = json.loads((run_dir / "summary.json").read_text())
+        return runs
+    finally:
+        subprocess.run(["umount", "-l", str(disk)])
+
+
+def test_the_cli_on_a_full_disk_says_one_line_and_resumes_once_freed():
+    runs = full_disk_cli.result()
+    if isinstance(runs, str):
+        pytest.skip(runs)
+    assert runs["first"].returncode == 0, runs["first"].stderr[-2000:]
+    full = runs["full"]
+    assert full.returncode == 74, full.stderr[-3000:]
+    (line,) = full.stderr.strip().splitlines()
+    assert line.startswith("error: no space left on device while writing "), line
+    assert line.endswith("; the last checkpoint is update 2; free space and --resume " + str(
+        Path(runs["summary"]["run_dir"])))  # fmt: skip
+    assert runs["committed"] == [2]
+    assert runs["freed"].returncode == 0, runs["freed"].stderr[-2000:]
+    assert runs["summary"]["status"] == "complete" and runs["summary"]["latest_checkpoint"] == 4
+
+
 # ---- torn and damaged log lines ----
 
 

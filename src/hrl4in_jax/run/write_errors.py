@@ -15,6 +15,7 @@ import errno
 import logging
 import os
 import re
+import traceback
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -64,12 +65,18 @@ def is_write_failure(error: BaseException) -> bool:
 @contextlib.contextmanager
 def quiet_failed_saves() -> Iterator[None]:
     """Drops orbax's (absl's) and asyncio's reports of failed checkpoint writes while active."""
-    drop_failed_save_echoes()
+    added = [
+        logger
+        for logger in map(logging.getLogger, _LOGGERS)
+        if _not_a_failed_write not in logger.filters
+    ]
+    for logger in added:
+        logger.addFilter(_not_a_failed_write)
     try:
         yield
-    finally:
-        for name in _LOGGERS:
-            logging.getLogger(name).removeFilter(_not_a_failed_write)
+    finally:  # a CLI's process-wide filter (`drop_failed_save_echoes`) stays
+        for logger in added:
+            logger.removeFilter(_not_a_failed_write)
 
 
 def drop_failed_save_echoes() -> None:
@@ -84,8 +91,17 @@ def _not_a_failed_write(record: logging.LogRecord) -> bool:
         return True
     error = record.exc_info[1] if record.exc_info else None
     text = record.getMessage() + ("" if error is None else _chain_text(error))
-    from_orbax = "orbax" in record.pathname or "orbax" in text
+    from_orbax = "orbax" in record.pathname or "orbax" in text or _raised_in_orbax(error)
     return not (from_orbax and any(m in text for m in _MARKERS))
+
+
+def _raised_in_orbax(error: BaseException | None) -> bool:
+    """Whether a frame of the error's traceback (or its causes') is orbax's."""
+    return error is not None and any(
+        "orbax" in frame.filename
+        for e in _chain(error)
+        for frame in traceback.extract_tb(e.__traceback__)
+    )
 
 
 def _chain(error: BaseException) -> Iterator[BaseException]:
