@@ -121,3 +121,46 @@ def test_every_top_level_sequence_end_ends_the_episode(rollout):
     np.testing.assert_array_equal(records["sequence_end"], env_metrics["episode_done"])
     lengths = env_metrics["episode_length"][env_metrics["episode_done"]]
     assert np.any(lengths < 7) and np.all(lengths <= H0 * H1)
+
+
+class CliffPointEnv:
+    """The point env whose episode also terminates, without success, right of x = 0.3 (a
+    stand-in for the door's tip-over); its metric `fell` says where."""
+
+    def __new__(cls):
+        from hrl4in_jax.envs.point import PointEnv
+
+        class Cliff(PointEnv):
+            def reset(self, key):
+                out = super().reset(key)
+                return out.replace(metrics=dict(out.metrics, fell=out.terminated))
+
+            def step(self, state, action):
+                out = super().step(state, action)
+                fell = (out.obs["position"][0] > 0.3) & ~out.terminated
+                return out.replace(
+                    terminated=out.terminated | fell,
+                    truncated=out.truncated & ~fell,
+                    metrics=dict(out.metrics, fell=fell),
+                )
+
+        return Cliff(max_steps=7, speed=0.2)
+
+
+def test_an_episode_ended_without_the_goal_floors_its_last_rows_at_both_levels():
+    from hrl4in_jax.envs import AutoReset, EpisodeStats
+    from hrl4in_jax.learners.hac import make_setup, ring_capacities
+    from hrl4in_jax.rl.hac_rollout import init_carry
+
+    setup = make_setup(CONFIG)._replace(env=EpisodeStats(AutoReset(CliffPointEnv())))
+    ts = make_train(CONFIG).init(jax.random.key(1))
+    env_state = jax.vmap(setup.env.reset)(jax.random.split(jax.random.key(2), ENVS))
+    start = init_carry(setup, env_state, jax.random.key(3), *ring_capacities(CONFIG))
+    carry, (env_metrics, _) = jax.jit(lambda c: collect(setup, ts.params, c, STEPS))(start)
+    fell = np.asarray(env_metrics["fell"])  # [T, N]
+    low = np.asarray(carry.low_ring.rows.floor[:, :STEPS]).T  # one low row per step
+    np.testing.assert_array_equal(low, fell)
+    assert fell.sum() > 0
+    for e in range(ENVS):
+        high, _, _ = _rows(carry.high_ring, e)
+        assert high.floor.sum() == fell[:, e].sum()  # each fall ends one segment, floored
