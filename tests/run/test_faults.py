@@ -82,6 +82,14 @@ def assert_exact(run_dir: Path) -> None:
     assert_trees_equal(state, uninterrupted_state())
 
 
+def stopped_run(monkeypatch, capfd, run_dir: Path, after: int) -> Path:
+    """A run of the fake learner stopped after `after` updates (its checkpoint saved)."""
+    use(monkeypatch, LEARNER)
+    assert train.main([*TINY, "--run-dir", str(run_dir), "--stop-after-updates", str(after)]) == 0
+    capfd.readouterr()
+    return run_dir
+
+
 def logged_updates(run_dir: Path) -> list[int]:
     return [json.loads(x)["update"] for x in (run_dir / "metrics.jsonl").read_text().splitlines()]
 
@@ -170,10 +178,7 @@ def test_a_disk_that_fills_is_one_line_and_free_space_then_resume_is_exact(
 def test_a_full_disk_at_resume_is_one_line_and_leaves_no_half_written_file(
     small_disk, monkeypatch, capfd
 ):
-    run_dir = small_disk / "run"
-    use(monkeypatch, LEARNER)
-    assert train.main([*TINY, "--run-dir", str(run_dir), "--stop-after-updates", "3"]) == 0
-    capfd.readouterr()
+    run_dir = stopped_run(monkeypatch, capfd, small_disk / "run", after=3)
     before = sorted(p.name for p in run_dir.iterdir())
     filler = fill(small_disk)
     assert train.main(["--resume", str(run_dir)]) == 2
@@ -187,10 +192,7 @@ def test_a_full_disk_at_resume_is_one_line_and_leaves_no_half_written_file(
 
 
 def test_a_read_only_folder_is_one_line_and_resumes_once_writable(small_disk, monkeypatch, capfd):
-    run_dir = small_disk / "run"
-    use(monkeypatch, LEARNER)
-    assert train.main([*TINY, "--run-dir", str(run_dir), "--stop-after-updates", "3"]) == 0
-    capfd.readouterr()
+    run_dir = stopped_run(monkeypatch, capfd, small_disk / "run", after=3)
     RunFolder(run_dir).unlock()  # its lock file open for writing would keep the mount writable
     subprocess.run(["mount", "-o", "remount,ro", str(small_disk)], check=True)
     try:
@@ -266,9 +268,7 @@ def test_the_cli_on_a_full_disk_says_one_line_and_resumes_once_freed():
 
 def test_a_torn_last_log_line_does_not_block_the_resume(tmp_path, monkeypatch, capfd):
     """Regression: a bare JSON parser message naming no file."""
-    run_dir = tmp_path / "run"
-    use(monkeypatch, LEARNER)
-    assert train.main([*TINY, "--run-dir", str(run_dir), "--stop-after-updates", "6"]) == 0
+    run_dir = stopped_run(monkeypatch, capfd, tmp_path / "run", after=6)
     with (run_dir / "metrics.jsonl").open("a") as log:
         log.write('{"update": 9, "env_steps": 72, "wall_s": 0.4')  # a crash mid-write
     assert train.main(["--resume", str(run_dir), *TO_THE_END]) == 0
@@ -279,10 +279,7 @@ def test_a_torn_last_log_line_does_not_block_the_resume(tmp_path, monkeypatch, c
 def test_a_damaged_log_line_before_the_checkpoint_is_one_line_naming_it(
     tmp_path, monkeypatch, capfd
 ):
-    run_dir = tmp_path / "run"
-    use(monkeypatch, LEARNER)
-    assert train.main([*TINY, "--run-dir", str(run_dir), "--stop-after-updates", "6"]) == 0
-    capfd.readouterr()
+    run_dir = stopped_run(monkeypatch, capfd, tmp_path / "run", after=6)
     log = run_dir / "metrics.jsonl"
     good = log.read_text().splitlines()
     log.write_text("\n".join([good[0], '{"update": 4, "los', good[1]]) + "\n")
