@@ -1,4 +1,5 @@
-"""HAC's critic targets stay in [-H, 0]; floored items get -H; a step moves only when active."""
+"""HAC's critic targets stay in [-H, 0]; floored items get -H; a step moves (and reports) only
+when active."""
 
 import jax
 import jax.numpy as jnp
@@ -65,14 +66,21 @@ def test_targets_are_clipped_to_minus_h_and_zero_and_floored_items_get_minus_h()
         np.testing.assert_array_equal(y[done], np.asarray(reward)[done])
 
 
-def test_a_step_moves_both_networks_only_when_active():
+def _step(active, seed=3):
+    """One `level_step` from fresh networks on random unfinished items: (params before, after,
+    metrics)."""
     level = _level()
     optimizer = make_optimizer(1e9)
-    params = init_params(level, jax.random.key(3), jnp.zeros(2), jnp.zeros(1))
+    params = init_params(level, jax.random.key(seed), jnp.zeros(2), jnp.zeros(1))
     opt = {k: optimizer.init(v) for k, v in params.items()}
-    items = _items(jax.random.key(4), -jnp.ones(B), jnp.zeros(B, bool), jnp.zeros(B, bool))
-    same, _, _ = level_step(level, optimizer, params, opt, items, jnp.bool_(False))
-    moved, _, metrics = level_step(level, optimizer, params, opt, items, jnp.bool_(True))
+    items = _items(jax.random.key(seed + 1), -jnp.ones(B), jnp.zeros(B, bool), jnp.zeros(B, bool))
+    after, _, metrics = level_step(level, optimizer, params, opt, items, jnp.bool_(active))
+    return params, after, metrics
+
+
+def test_a_step_moves_both_networks_only_when_active():
+    params, same, zeros = _step(False)
+    _, moved, metrics = _step(True)
     for name in ("actor", "critic"):
         leaves = zip(jax.tree.leaves(params[name]), jax.tree.leaves(same[name]), strict=True)
         assert all(np.array_equal(a, b) for a, b in leaves)
@@ -80,13 +88,4 @@ def test_a_step_moves_both_networks_only_when_active():
         assert any(not np.array_equal(a, b) for a, b in diff)
     assert -H <= float(metrics["q_min"]) <= float(metrics["q_max"]) <= 0.0
     assert float(metrics["target_min"]) >= -H and float(metrics["target_max"]) <= 0.0
-
-
-def test_a_step_that_did_not_run_reports_zeros():
-    level = _level()
-    optimizer = make_optimizer(1e9)
-    params = init_params(level, jax.random.key(5), jnp.zeros(2), jnp.zeros(1))
-    opt = {k: optimizer.init(v) for k, v in params.items()}
-    items = _items(jax.random.key(6), -jnp.ones(B), jnp.zeros(B, bool), jnp.zeros(B, bool))
-    _, _, metrics = level_step(level, optimizer, params, opt, items, jnp.bool_(False))
-    assert all(float(v) == 0.0 for v in metrics.values())
+    assert all(float(v) == 0.0 for v in zeros.values())  # a step that did not run reports 0
