@@ -1,6 +1,6 @@
-"""The paper's door-env experiment: HRL4IN, flat PPO and the four ablations, each row's seeds
-trained for the same env steps, each seed evaluated on `--episodes` episodes, then one table
-with the paper's row beside ours.
+"""The paper's door-env experiment: HRL4IN, flat PPO, the four ablations and HAC, each row's
+seeds trained for the same env steps (rounded down to each preset's whole updates), each seed
+evaluated on `--episodes` episodes, then one table with the paper's row beside ours.
 
 Each unit (`units.py`: one row's seeds, vmapped in one program, with its own resumable run
 folder) is trained, then evaluated into a small JSON file; the unit's best seed also gets its
@@ -51,6 +51,7 @@ ROWS = {
     "no-energy": Row("HRL4IN", "door-hrl4in-no-energy", (), "r_energy weight 0"),
     "no-collision": Row("HRL4IN", "door-hrl4in-no-collision", (), "r_collision weight 0"),
     "no-progress": Row("HRL4IN", "door-hrl4in-no-progress", (), "r_progress weight 0"),
+    "hac": Row("HAC", "door-hac", (), "the HAC spec's parity settings, no depth"),
 }
 # The paper's Interactive Gibson results (success, reward, energy-saving); flat PPO and HAC
 # are reported there as failing, without numbers.
@@ -68,7 +69,7 @@ class Args:
     """Which rows and seeds to train, and where to report."""
 
     rows: tuple[str, ...] = ("hrl4in", "ppo")
-    """Row names: hrl4in, ppo, no-selector, no-energy, no-collision, no-progress."""
+    """Row names: hrl4in, ppo, no-selector, no-energy, no-collision, no-progress, hac."""
     first_seed: int = 0
     num_seeds: int = 5
     """Seeds first_seed … first_seed + num_seeds − 1 of each row, trained together."""
