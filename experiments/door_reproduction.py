@@ -22,7 +22,6 @@ bootstrap interval; the best seed's success has its Wilson interval.
 from __future__ import annotations
 
 import dataclasses
-import json
 import sys
 import time
 from pathlib import Path
@@ -30,7 +29,7 @@ from pathlib import Path
 import jax
 import numpy as np
 import tyro
-from units import Row, Unit, curves_figure, iqm_text, row_results, run_unit
+from units import Row, UnitArgs, curves_figure, iqm_text, run_rows, write_table
 
 from hrl4in_jax import save_policy
 from hrl4in_jax.envs.door import constants as C
@@ -65,37 +64,17 @@ PAPER = {
 
 
 @dataclasses.dataclass(frozen=True)
-class Args:
+class Args(UnitArgs):
     """Which rows and seeds to train, and where to report."""
 
     rows: tuple[str, ...] = ("hrl4in", "ppo")
     """Row names: hrl4in, ppo, no-selector, no-energy, no-collision, no-progress, hac."""
-    first_seed: int = 0
     num_seeds: int = 5
-    """Seeds first_seed … first_seed + num_seeds − 1 of each row, trained together."""
     total_env_steps: int = 50_000_000
-    """Per seed, the same for every row (rounded down to whole updates)."""
     episodes: int = 512
     """Evaluation episodes per seed (sampled policy)."""
     runs_dir: str = "runs/door_reproduction"
     out: str = str(RESULTS)
-    stop_after_updates: int | None = None
-    """End each training invocation after this many updates (resume by running again)."""
-    solved_threshold: float = 0.9
-    report_only: bool = False
-    overrides: str = ""
-    """Extra trainer flags for every row, e.g. `--overrides="--num-envs 512"`."""
-
-
-def unit(args: Args, name: str) -> Unit:
-    return Unit(
-        name,
-        args.first_seed,
-        args.num_seeds,
-        args.total_env_steps,
-        args.stop_after_updates,
-        args.overrides,
-    )
 
 
 def ranked_seeds(per_seed: list[dict]) -> list[int]:
@@ -239,32 +218,16 @@ def failed_positions_figure(results: dict[str, dict], path: Path) -> None:
     save(fig, path)
 
 
-def main(args: Args) -> int:
-    unknown = [name for name in args.rows if name not in ROWS]
-    if unknown:
-        print(f"error: rows: unknown {unknown}; expected some of {list(ROWS)}", file=sys.stderr)
-        return 2
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    if not args.report_only:
-        runs = Path(args.runs_dir)
-        evaluate = lambda run_dir: evaluate_unit(run_dir, args.episodes, out)
-        done = [run_unit(unit(args, n), ROWS[n], runs, out, evaluate) for n in args.rows]
-        if not all(done):
-            print("training not finished yet; run the same command again to resume")
-            return 0
-    per_seed = ("stochastic", "greedy")
-    results = {n: r for n in args.rows if (r := row_results(out, n, per_seed)) is not None}
-    if not results:
-        print("nothing evaluated yet")
-        return 0
-    text, data = table(args, results)
-    (out / "table.md").write_text(text)
-    (out / "table.json").write_text(json.dumps(data, indent=2))
+def report(args: Args, results: dict[str, dict], out: Path) -> str:
+    """The table and figures of the evaluated rows; returns the table."""
     curves_figure(results, out / "learning_curves.png")
     failed_positions_figure(results, out / "failed_final_positions.png")
-    print(text)
-    return 0
+    return write_table(out, *table(args, results))
+
+
+def main(args: Args) -> int:
+    evaluate = lambda run_dir: evaluate_unit(run_dir, args.episodes, Path(args.out))
+    return run_rows(args, ROWS, evaluate, lambda results, out: report(args, results, out))
 
 
 if __name__ == "__main__":

@@ -20,7 +20,6 @@ a 95 % bootstrap interval (`hrl4in_jax.eval.aggregates`).
 from __future__ import annotations
 
 import dataclasses
-import json
 import sys
 import time
 from pathlib import Path
@@ -28,7 +27,7 @@ from pathlib import Path
 import jax
 import numpy as np
 import tyro
-from units import Row, Unit, curves_figure, iqm_text, row_results, run_unit
+from units import Row, UnitArgs, curves_figure, iqm_text, run_rows, write_table
 
 from hrl4in_jax.envs.toy import figures as toy_figures
 from hrl4in_jax.envs.toy import layout
@@ -79,36 +78,16 @@ ROWS = _rows()
 
 
 @dataclasses.dataclass(frozen=True)
-class Args:
+class Args(UnitArgs):
     """Which rows and seeds to train, and where to report."""
 
     rows: tuple[str, ...] = ("authors", "ppo")
     """Row names: authors, paper, ppo, ppo+shaping, ppo+per-cell, ours, +smdp, +hl-lr,
     +shaping, +small-gru, +std-decay, +64-envs."""
-    first_seed: int = 0
     num_seeds: int = 7
-    """Seeds first_seed … first_seed + num_seeds − 1 of each row, trained together."""
     total_env_steps: int = ENV_STEPS
-    """Per seed, the same for every row."""
     runs_dir: str = "runs/toy_reproduction"
     out: str = str(RESULTS)
-    stop_after_updates: int | None = None
-    """End each training invocation after this many updates (resume by running again)."""
-    solved_threshold: float = 0.9
-    report_only: bool = False
-    overrides: str = ""
-    """Extra trainer flags for every row, e.g. `--overrides="--chunk-updates 5"`."""
-
-
-def unit(args: Args, name: str) -> Unit:
-    return Unit(
-        name,
-        args.first_seed,
-        args.num_seeds,
-        args.total_env_steps,
-        args.stop_after_updates,
-        args.overrides,
-    )
 
 
 def away_from_door_share(records: dict[str, np.ndarray], selector: int) -> float:
@@ -218,30 +197,14 @@ def figures(results: dict[str, dict], out: Path) -> None:
             )
 
 
-def main(args: Args) -> int:
-    unknown = [name for name in args.rows if name not in ROWS]
-    if unknown:
-        print(f"error: rows: unknown {unknown}; expected some of {list(ROWS)}", file=sys.stderr)
-        return 2
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    if not args.report_only:
-        runs = Path(args.runs_dir)
-        done = [run_unit(unit(args, n), ROWS[n], runs, out, evaluate_unit) for n in args.rows]
-        if not all(done):
-            print("training not finished yet; run the same command again to resume")
-            return 0
-    per_seed = ("stochastic", "greedy")
-    results = {n: r for n in args.rows if (r := row_results(out, n, per_seed)) is not None}
-    if not results:
-        print("nothing evaluated yet")
-        return 0
-    text, data = table(args, results)
-    (out / "table.md").write_text(text)
-    (out / "table.json").write_text(json.dumps(data, indent=2))
+def report(args: Args, results: dict[str, dict], out: Path) -> str:
+    """The table and figures of the evaluated rows; returns the table."""
     figures(results, out)
-    print(text)
-    return 0
+    return write_table(out, *table(args, results))
+
+
+def main(args: Args) -> int:
+    return run_rows(args, ROWS, evaluate_unit, lambda results, out: report(args, results, out))
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import shlex
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -49,6 +50,74 @@ class Unit:
     @property
     def name(self) -> str:
         return f"seeds{self.first_seed}-{self.first_seed + self.num_seeds - 1}"
+
+
+@dataclasses.dataclass(frozen=True)
+class UnitArgs:
+    """The command line every reproduction script shares (each sets its own defaults)."""
+
+    rows: tuple[str, ...] = ()
+    """Row names (the script's `ROWS`)."""
+    first_seed: int = 0
+    num_seeds: int = 1
+    """Seeds first_seed … first_seed + num_seeds − 1 of each row, trained together."""
+    total_env_steps: int = 0
+    """Per seed, the same for every row (rounded down to each preset's whole updates)."""
+    runs_dir: str = "runs"
+    out: str = "results"
+    stop_after_updates: int | None = None
+    """End each training invocation after this many updates (resume by running again)."""
+    solved_threshold: float = 0.9
+    report_only: bool = False
+    overrides: str = ""
+    """Extra trainer flags for every row, e.g. `--overrides="--num-envs 512"`."""
+
+    def unit(self, row: str) -> Unit:
+        return Unit(
+            row,
+            self.first_seed,
+            self.num_seeds,
+            self.total_env_steps,
+            self.stop_after_updates,
+            self.overrides,
+        )
+
+
+def run_rows(
+    args: UnitArgs,
+    rows: dict[str, Row],
+    evaluate: Callable[[Path], dict],
+    report: Callable[[dict[str, dict], Path], str],
+) -> int:
+    """The scripts' main: trains and evaluates each of `args.rows`' units (unless
+    `--report-only`), then `report(results, out)` writes the table and figures from every
+    evaluated unit of those rows and returns the table; the exit code."""
+    unknown = [name for name in args.rows if name not in rows]
+    if unknown:
+        print(f"error: rows: unknown {unknown}; expected some of {list(rows)}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if not args.report_only:
+        runs = Path(args.runs_dir)
+        done = [run_unit(args.unit(n), rows[n], runs, out, evaluate) for n in args.rows]
+        if not all(done):
+            print("training not finished yet; run the same command again to resume")
+            return 0
+    per_seed = ("stochastic", "greedy")
+    results = {n: r for n in args.rows if (r := row_results(out, n, per_seed)) is not None}
+    if not results:
+        print("nothing evaluated yet")
+        return 0
+    print(report(results, out))
+    return 0
+
+
+def write_table(out: Path, text: str, data: dict) -> str:
+    """`table.md` and `table.json` in `out`; returns the text."""
+    (out / "table.md").write_text(text)
+    (out / "table.json").write_text(json.dumps(data, indent=2))
+    return text
 
 
 def train_argv(unit: Unit, row: Row, run_dir: Path) -> list[str]:

@@ -19,7 +19,7 @@ import units  # noqa: E402
 def test_every_row_is_its_preset_at_the_same_env_steps(tmp_path):
     steps = {}
     for name, row in repro.ROWS.items():
-        argv = units.train_argv(repro.unit(repro.Args(), name), row, tmp_path / name)
+        argv = units.train_argv(repro.Args().unit(name), row, tmp_path / name)
         preset, config, _ = parse(argv)
         assert preset == row.preset and config.env.name == "door" and config.num_seeds == 5
         steps[name] = config.num_updates * config.num_envs * config.num_steps

@@ -19,7 +19,7 @@ import units  # noqa: E402
 
 
 def _config(name: str, tmp_path: Path):
-    unit = repro.unit(repro.Args(rows=(name,)), name)
+    unit = repro.Args(rows=(name,)).unit(name)
     return parse(units.train_argv(unit, repro.ROWS[name], tmp_path / name))[1]
 
 
@@ -131,5 +131,5 @@ def test_resume_argv_when_the_unit_folder_exists(tmp_path, name):
     run_dir = tmp_path / name
     run_dir.mkdir()
     (run_dir / "config.yaml").write_text("")
-    argv = units.train_argv(repro.unit(repro.Args(), name), repro.ROWS[name], run_dir)
+    argv = units.train_argv(repro.Args().unit(name), repro.ROWS[name], run_dir)
     assert argv[:2] == ["--resume", str(run_dir)]
