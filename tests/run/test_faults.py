@@ -254,7 +254,9 @@ def test_the_cli_on_a_full_disk_says_one_line_and_resumes_once_freed():
     assert runs["first"].returncode == 0, runs["first"].stderr[-2000:]
     full = runs["full"]
     assert full.returncode == 74, full.stderr[-3000:]
-    (line,) = full.stderr.strip().splitlines()
+    lines = full.stderr.strip().splitlines()
+    assert len(lines) == 1, full.stderr[-3000:]
+    line = lines[0]
     assert line.startswith("error: no space left on device while writing "), line
     assert line.endswith("; the last checkpoint is update 2; free space and --resume " + str(
         Path(runs["summary"]["run_dir"])))  # fmt: skip

@@ -16,6 +16,7 @@ import logging
 import os
 import re
 import traceback
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -81,9 +82,12 @@ def quiet_failed_saves() -> Iterator[None]:
 
 def drop_failed_save_echoes() -> None:
     """The same for the whole process: a CLI calls it once, for the reports that come when the
-    failed writes' asyncio tasks are collected, after the run (at exit)."""
+    failed writes' asyncio tasks are collected, after the run (at exit), and for the
+    never-awaited coroutines of those writes that Python warns of at exit (the CLI runs none
+    of its own)."""
     for name in _LOGGERS:
         logging.getLogger(name).addFilter(_not_a_failed_write)  # once: addFilter skips a repeat
+    warnings.filterwarnings("ignore", r"coroutine '.*' was never awaited", RuntimeWarning)
 
 
 def _not_a_failed_write(record: logging.LogRecord) -> bool:
