@@ -11,6 +11,7 @@ run folder (a full disk) stops the run with one line (`write_errors`), keeping w
 from __future__ import annotations
 
 import contextlib
+import gc
 import sys
 import time
 from collections.abc import Callable
@@ -169,6 +170,8 @@ def train(
             failure = e
         finally:
             failure = _finish_writes(checkpoints, log, folder, saved, failure)
+            if failure is not None:  # orbax's failed-save tasks go now, their reports filtered,
+                gc.collect()  # not later in the middle of whatever runs (e.g. an ast.parse)
     committed = folder.checkpoint_steps()
     if failure is not None:
         status, message = "write_failed", failure.message(_last(committed), folder.path)
