@@ -77,6 +77,16 @@ class MultiDiscrete:
 ActionSpec = Box | MultiDiscrete
 
 
+def select_envs(mask: jax.Array, a: Any, b: Any) -> Any:
+    """Per-env `where` over matching pytrees: `a` where `mask` (leading env axes), else `b`;
+    the mask broadcasts over each leaf's trailing dims."""
+
+    def pick(x, y):
+        return jnp.where(jnp.reshape(mask, mask.shape + (1,) * (x.ndim - mask.ndim)), x, y)
+
+    return jax.tree.map(pick, a, b)
+
+
 def validate_action(spec: ActionSpec, action: Any, name: str = "action") -> None:
     """Eagerly checks an action against its spec; raises ValueError with a one-line reason."""
     arr = np.asarray(action)

@@ -5,17 +5,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from hrl4in_jax.envs.core import Env, State, Wrapper
-
-
-def _select(done: jax.Array, on_done, otherwise):
-    """Per-env `where` over matching pytrees; `done` broadcasts over trailing dims."""
-
-    def pick(a, b):
-        d = jnp.reshape(done, done.shape + (1,) * (a.ndim - done.ndim))
-        return jnp.where(d, a, b)
-
-    return jax.tree.map(pick, on_done, otherwise)
+from hrl4in_jax.envs.core import Env, State, Wrapper, select_envs
 
 
 class AutoReset(Wrapper):
@@ -68,8 +58,8 @@ class AutoReset(Wrapper):
             start = self._reset_from(stepped.info["key"])
             key = start.info["key"]
         done = stepped.done
-        env_state = _select(done, start.env_state, stepped.env_state)
-        obs = _select(done, start.obs, stepped.obs)
+        env_state = select_envs(done, start.env_state, stepped.env_state)
+        obs = select_envs(done, start.obs, stepped.obs)
         info = dict(stepped.info, key=key, final_obs=stepped.obs)
         if self.cached:
             info["next_start"] = start
@@ -89,8 +79,8 @@ class AutoReset(Wrapper):
             start = self._reset_from(state.info["key"])
             key = start.info["key"]
         return state.replace(
-            env_state=_select(cut, start.env_state, state.env_state),
-            obs=_select(cut, start.obs, state.obs),
+            env_state=select_envs(cut, start.env_state, state.env_state),
+            obs=select_envs(cut, start.obs, state.obs),
             truncated=state.truncated | cut,
             info=dict(state.info, key=key),
         )

@@ -30,7 +30,6 @@ from hrl4in_jax.learners import registry
 from hrl4in_jax.run import config_io
 
 FORMAT = "hrl4in_jax.policy/1"
-_META = ("__format__", "__config__", "__greedy__")
 
 
 def save_policy(path: str | Path, config: TrainConfig, params: Any, greedy: bool = False) -> Path:

@@ -27,19 +27,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from hrl4in_jax.envs.core import Env, State
+from hrl4in_jax.envs.core import Env, State, select_envs
 from hrl4in_jax.learners.api import EvalPolicy
 
 Records = dict[str, jax.Array]
-
-
-def _where(live: jax.Array, new: Any, old: Any) -> Any:
-    """Per-env select over matching pytrees; `live` `[N]` broadcasts over trailing dims."""
-
-    def pick(a, b):
-        return jnp.where(jnp.reshape(live, live.shape + (1,) * (a.ndim - 1)), a, b)
-
-    return jax.tree.map(pick, new, old)
 
 
 def _sum_dtype(x: jax.Array) -> Any:
@@ -114,7 +105,7 @@ def run_episodes(
         for k in first_true:
             new = live & nxt.metrics[k] & (totals[f"first/{k}"] == 0)
             totals[f"first/{k}"] = jnp.where(new, t + 1, totals[f"first/{k}"])
-        state = _where(live, nxt, state)
+        state = select_envs(live, nxt, state)
         if pose is not None:
             traj = dict(traj)
             for name, x in pose(state.env_state).items():

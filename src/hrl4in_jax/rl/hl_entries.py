@@ -14,6 +14,8 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from hrl4in_jax.envs.core import select_envs
+
 
 @struct.dataclass
 class HLRecord:
@@ -37,10 +39,7 @@ def record_step(
     """The record after one env step: `decided` (a new decision's record, reward 0) where an
     option started here, the old record elsewhere; this step's env `reward` added."""
 
-    def where(new, old):
-        return jnp.where(decision.reshape(decision.shape + (1,) * (new.ndim - 1)), new, old)
-
-    record = jax.tree.map(where, decided, record)
+    record = select_envs(decision, decided, record)
     return record.replace(reward=record.reward + reward)
 
 
