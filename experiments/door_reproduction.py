@@ -29,12 +29,14 @@ from pathlib import Path
 import jax
 import numpy as np
 import tyro
+from matplotlib.figure import Figure
 from units import Row, UnitArgs, curves_figure, iqm_text, run_rows, write_table
 
 from hrl4in_jax import save_policy
 from hrl4in_jax.envs.door import constants as C
 from hrl4in_jax.envs.door import figures as door_figures
 from hrl4in_jax.envs.door.ids import DoorIds
+from hrl4in_jax.envs.figure_style import SELECTOR_COLORS, save
 from hrl4in_jax.eval.batch import evaluate_run, take_seed
 from hrl4in_jax.eval.policies import policy_params
 from hrl4in_jax.eval.run_loading import load_run
@@ -201,10 +203,6 @@ def table(args: Args, results: dict[str, dict]) -> tuple[str, dict]:
 
 def failed_positions_figure(results: dict[str, dict], path: Path) -> None:
     """Where the failed episodes of each row's best seed ended (the base's final xy)."""
-    from matplotlib.figure import Figure
-
-    from hrl4in_jax.envs.figure_style import SELECTOR_COLORS, save
-
     fig = Figure(figsize=(6.5, 4.6), layout="constrained")
     ax = fig.subplots()
     door_figures.draw_layout(ax)

@@ -18,9 +18,4 @@ timeout -s TERM -k 40 $((DEADLINE - SECONDS - 60)) python experiments/door_repro
 echo "exit $? at $SECONDS s"
 grep -v " steps/s " "$OUT/repro.log" | tail -30
 tar czf "$OUT/results.tgz" experiments/results/door 2> /dev/null
-for unit in runs/door_gpu/*/*/; do
-  [ -f "$unit/summary.json" ] && grep -q '"complete"' "$unit/summary.json" && continue
-  name="runs_$(basename "$(dirname "$unit")")_$(basename "$unit").tgz"
-  tar czf "$OUT/$name" "$unit"
-  [ "$(stat -c %s "$OUT/$name")" -lt 16000000 ] || { rm "$OUT/$name"; echo "$unit: too big to return"; }
-done
+return_unfinished_units runs/door_gpu
