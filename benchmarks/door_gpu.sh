@@ -2,8 +2,9 @@
 # On the device machine: door-env figures time-boxed to DEADLINE seconds, as JSON lines in $OUT.
 #   STEPS="bench learn" DEPTHS="16" ENVS="4096" DEADLINE=560 bash benchmarks/door_gpu.sh
 # (carry .wheels). bench: benchmarks/door_training.py over DEPTHS × ENVS (the bare env and both
-# presets) into $OUT/bench.jsonl; learn: benchmarks/door_learning_check.py, door-ppo then
-# door-hrl4in, splitting the time left, into $OUT/learning.jsonl.
+# presets) into $OUT/bench.jsonl; learn: benchmarks/door_learning_check.py, the runs of RUNS
+# (';'-separated `PRESET` or `LABEL=PRESET FLAGS...`; door-ppo and door-hrl4in by default) side
+# by side for the time left, into $OUT/learning.jsonl.
 set -u
 DEADLINE=${DEADLINE:-560}
 source benchmarks/gpu_setup.sh
@@ -18,9 +19,11 @@ for step in ${STEPS:-bench learn}; do
         ${BENCH_FLAGS:-}) > "$OUT/bench.jsonl" 2> "$OUT/bench.err"
       ;;
     learn)
-      each=$((left / 2 - 15))
-      timeout -s TERM -k 20 "$left" python benchmarks/door_learning_check.py --seconds "$each" \
-        --runs /tmp/door_check > "$OUT/learning.jsonl" 2> "$OUT/learning.err"
+      # the check itself waits up to 120 s after its SIGTERMs for each run's last chunk
+      IFS=';' read -r -a runs <<< "${RUNS:-door-ppo;door-hrl4in}"
+      timeout -s TERM -k 20 "$left" python benchmarks/door_learning_check.py \
+        --seconds $((left - 130)) --runs /tmp/door_check "${runs[@]}" \
+        > "$OUT/learning.jsonl" 2> "$OUT/learning.err"
       ;;
   esac
   echo "$step: exit $? at $SECONDS s"

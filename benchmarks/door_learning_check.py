@@ -1,18 +1,22 @@
-"""A short learning check on the door env: each preset trains for a wall-clock budget, then
-its per-chunk training metrics are printed as JSON lines.
+"""A short learning check on the door env: several runs train side by side for one wall-clock
+budget, then their per-chunk training metrics are printed as JSON lines.
 
 What to look for is a first stage rising (`env/grasped`, the share of env steps spent grasping
-the handle; `env/reward_progress`; `env/door_open`), not success at this budget. Each preset
-runs as `python -m hrl4in_jax.train PRESET` in a child process that gets SIGTERM after
-`--seconds` (it saves its last finished chunk and exits); its run folder stays in `--runs`.
+the handle; `env/reward_progress`; `env/door_open`), not success at this budget. Each run is
+`python -m hrl4in_jax.train PRESET [FLAGS]` in a child process; all start together (a door
+update at 256 envs leaves most of a GPU idle, so runs side by side cost little each) and get
+SIGTERM after `--seconds` (each saves its last finished chunk and exits); run folders stay in
+`--runs`. A run is a preset name, or `LABEL=PRESET FLAGS...` for a variant:
 
-    python benchmarks/door_learning_check.py --seconds 200 --runs /tmp/door_check
+    python benchmarks/door_learning_check.py --seconds 200 --runs /tmp/door_check \
+        door-ppo door-hrl4in "freeze300=door-hrl4in --hrl.hl-freeze-updates 300"
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import signal
 import subprocess
 import sys
@@ -35,40 +39,74 @@ FIELDS = (
     "env/collision",
     "energy_saving",
     "subgoal_success",
-    "env_steps_per_s",
+    "selector/base-only",
+    "intrinsic_return",
+    "steps_per_s",
 )
+STOP_GRACE_S = 120.0  # after SIGTERM: the chunk in flight finishes and is saved
 
 
-def train_for(preset: str, seconds: float, run_dir: Path, extra: list[str]) -> dict:
-    """Trains `preset` for `seconds` of wall-clock (compile included); returns how it ended."""
-    args = [sys.executable, "-m", "hrl4in_jax.train", preset, "--run-dir", str(run_dir)]
-    args += ["--progress", "lines", "--no-log-tensorboard", *extra]
-    t0 = time.perf_counter()
-    process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
-        out, _ = process.communicate(timeout=seconds)
-    except subprocess.TimeoutExpired:
-        process.send_signal(signal.SIGTERM)
-        out, _ = process.communicate()
-    return {"returncode": process.returncode, "wall_s": round(time.perf_counter() - t0, 1),
-            "tail": out[-600:]}  # fmt: skip
+def parse_run(spec: str) -> tuple[str, list[str]]:
+    """`PRESET` or `LABEL=PRESET FLAGS...` -> (label, trainer arguments)."""
+    label, _, rest = spec.partition("=") if "=" in spec.split(" ")[0] else ("", "", spec)
+    words = shlex.split(rest)
+    if not words:
+        raise SystemExit(f"door_learning_check: run {spec!r}: expected PRESET [FLAGS...]")
+    return label or words[0], words
+
+
+def start(words: list[str], run_dir: Path, extra: list[str]) -> subprocess.Popen:
+    """Starts one trainer child, its output into `<run_dir>.log` (no pipe to fill)."""
+    args = [sys.executable, "-m", "hrl4in_jax.train", *words[:1], "--run-dir", str(run_dir)]
+    args += ["--progress", "lines", "--no-log-tensorboard", *words[1:], *extra]
+    run_dir.parent.mkdir(parents=True, exist_ok=True)
+    with open(f"{run_dir}.log", "w") as log:
+        return subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT)
+
+
+def stop_all(children: dict[str, subprocess.Popen], deadline: float) -> None:
+    """Waits until every child ends or `deadline` passes; then one SIGTERM each, and a kill
+    for any child still running `STOP_GRACE_S` later."""
+    while time.perf_counter() < deadline and any(c.poll() is None for c in children.values()):
+        time.sleep(1.0)
+    for child in children.values():
+        if child.poll() is None:
+            child.send_signal(signal.SIGTERM)
+    for child in children.values():
+        try:
+            child.wait(timeout=max(1.0, deadline + STOP_GRACE_S - time.perf_counter()))
+        except subprocess.TimeoutExpired:
+            child.kill()
+            child.wait()
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--presets", nargs="+", default=["door-ppo", "door-hrl4in"])
-    parser.add_argument("--seconds", type=float, default=200.0, help="per preset")
+    parser.add_argument("runs_", nargs="*", metavar="RUN", default=["door-ppo", "door-hrl4in"])
+    parser.add_argument("--seconds", type=float, default=200.0, help="wall-clock, compile included")
     parser.add_argument("--runs", default="door_check", help="folder for the run folders")
-    parser.add_argument("extra", nargs="*", help="flags passed on to the trainer, after --")
+    parser.add_argument("--extra", default="", help="flags passed on to every trainer")
     args = parser.parse_args()
+    runs = [parse_run(spec) for spec in args.runs_]
     device = {"device": jax.devices()[0].device_kind, "jax_version": jax.__version__}
-    for preset in args.presets:
-        run_dir = Path(args.runs) / preset
-        ended = train_for(preset, args.seconds, run_dir, args.extra)
-        for record in read_records(run_dir / "metrics.jsonl"):
+    t0 = time.perf_counter()
+    children = {
+        label: start(words, Path(args.runs) / label, shlex.split(args.extra))
+        for label, words in runs
+    }
+    stop_all(children, t0 + args.seconds)
+    for label, words in runs:
+        run_dir = Path(args.runs) / label
+        records = (
+            read_records(run_dir / "metrics.jsonl") if (run_dir / "metrics.jsonl").exists() else []
+        )
+        for record in records:
             line = {k: record[k] for k in FIELDS if k in record}
-            print(json.dumps({"preset": preset, **line}), flush=True)
-        print(json.dumps({"preset": preset, **device, **ended}), flush=True)
+            print(json.dumps({"run": label, **line}), flush=True)
+        tail = Path(f"{run_dir}.log").read_text()[-600:]
+        ended = {"returncode": children[label].returncode, "tail": tail}
+        print(json.dumps({"run": label, "argv": words, "concurrent": len(runs), **device, **ended}))
+    print(json.dumps({"wall_s": round(time.perf_counter() - t0, 1), **device}), flush=True)
 
 
 if __name__ == "__main__":
