@@ -17,6 +17,7 @@ import jax
 import jax.numpy as jnp
 from mujoco import mjx
 
+from hrl4in_jax import xla_flags
 from hrl4in_jax.envs.door import DoorEnv, observations
 from hrl4in_jax.envs.door import constants as C
 
@@ -70,6 +71,7 @@ def measure(batch: int, resolution: int, repeats: int) -> list[dict]:
 
 
 def main() -> None:
+    xla_flags.apply()  # before anything starts a jax backend
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--resolutions", type=int, nargs="+", default=[16, 64])
     parser.add_argument("--batch", type=int, default=256)

@@ -21,6 +21,7 @@ import time
 import jax
 import numpy as np
 
+from hrl4in_jax import xla_flags
 from hrl4in_jax.learners.registry import make_learner
 from hrl4in_jax.presets import PRESETS
 from hrl4in_jax.run.runner import SeedChunks
@@ -35,6 +36,7 @@ def digest(tree) -> str:
 
 
 def main() -> None:
+    xla_flags.apply()  # before anything starts a jax backend
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--presets", nargs="+", default=["toy-ppo", "toy-hrl4in"], choices=sorted(PRESETS)

@@ -29,7 +29,7 @@ import mujoco
 import numpy as np
 from mujoco import mjx
 
-from hrl4in_jax import mjcf
+from hrl4in_jax import mjcf, xla_flags
 from hrl4in_jax.envs.door import DoorEnv
 from hrl4in_jax.envs.door import constants as C
 
@@ -201,6 +201,7 @@ def stability(seconds: float = 4.0) -> list[dict]:
 
 
 def main() -> None:
+    xla_flags.apply()  # before anything starts a jax backend
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--batches", type=int, nargs="+", default=[1, 2, 4])
     parser.add_argument("--depths", type=int, nargs="+", default=[0], help="0 = no depth")

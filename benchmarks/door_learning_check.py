@@ -25,6 +25,7 @@ from pathlib import Path
 
 import jax
 
+from hrl4in_jax import xla_flags
 from hrl4in_jax.run.metrics_log import read_records
 
 FIELDS = (
@@ -81,6 +82,7 @@ def stop_all(children: dict[str, subprocess.Popen], deadline: float) -> None:
 
 
 def main() -> None:
+    xla_flags.apply()  # before anything starts a jax backend
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs_", nargs="*", metavar="RUN", default=["door-ppo", "door-hrl4in"])
     parser.add_argument("--seconds", type=float, default=200.0, help="wall-clock, compile included")

@@ -22,6 +22,7 @@ import time
 import jax
 from train_throughput import measure
 
+from hrl4in_jax import xla_flags
 from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.envs import AutoReset, registry
 from hrl4in_jax.presets import PRESETS
@@ -89,6 +90,7 @@ def bare(depth: int, num_envs: int, reset: str, args) -> dict:
 
 
 def main() -> None:
+    xla_flags.apply()  # before anything starts a jax backend
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--presets", nargs="+", default=["door-ppo", "door-hrl4in"])
     parser.add_argument("--depths", type=int, nargs="+", default=[0, 16, 64], help="0 = off")

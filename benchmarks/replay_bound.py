@@ -23,6 +23,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from hrl4in_jax import xla_flags
 from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.registry import make_learner
 from hrl4in_jax.rl.hrl_rollout import collect_hrl
@@ -83,6 +84,7 @@ def replay_decisions(config) -> int:
 
 
 def main() -> None:
+    xla_flags.apply()  # before anything starts a jax backend
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--envs", type=int, default=32)
     parser.add_argument("--num-steps", type=int, default=1024)

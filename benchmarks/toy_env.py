@@ -17,6 +17,7 @@ import time
 import jax
 import jax.numpy as jnp
 
+from hrl4in_jax import xla_flags
 from hrl4in_jax.envs import AutoReset, EpisodeStats
 from hrl4in_jax.envs.toy import ToyEnv
 
@@ -76,6 +77,7 @@ def measure(env, batch: int, steps: int, unroll: int, min_seconds: float, seed: 
 
 
 def main() -> None:
+    xla_flags.apply()  # before anything starts a jax backend
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--min-log2", type=int, default=0, help="smallest batch is 2**min_log2")
     parser.add_argument("--max-log2", type=int, default=20, help="largest batch is 2**max_log2")

@@ -31,6 +31,7 @@ import time
 import jax
 import jax.numpy as jnp
 
+from hrl4in_jax import xla_flags
 from hrl4in_jax.config import EnvConfig, NetworkConfig, PPOConfig, TrainConfig
 from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.api import run_updates
@@ -135,6 +136,7 @@ def measure(
 
 
 def main() -> None:
+    xla_flags.apply()  # before anything starts a jax backend
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--algo", choices=("ppo", "hrl4in"), default="ppo")
     parser.add_argument("--envs", type=int, nargs="+", default=[64, 256])

@@ -32,7 +32,7 @@ import tyro
 from matplotlib.figure import Figure
 from units import Row, UnitArgs, curves_figure, iqm_text, run_rows, write_table
 
-from hrl4in_jax import save_policy
+from hrl4in_jax import save_policy, xla_flags
 from hrl4in_jax.envs.door import constants as C
 from hrl4in_jax.envs.door import figures as door_figures
 from hrl4in_jax.envs.door.ids import DoorIds
@@ -224,6 +224,7 @@ def report(args: Args, results: dict[str, dict], out: Path) -> str:
 
 
 def main(args: Args) -> int:
+    xla_flags.apply()  # before anything starts a jax backend
     evaluate = lambda run_dir: evaluate_unit(run_dir, args.episodes, Path(args.out))
     return run_rows(args, ROWS, evaluate, lambda results, out: report(args, results, out))
 

@@ -31,7 +31,7 @@ import numpy as np
 from IPython.display import display
 from matplotlib_inline.backend_inline import set_matplotlib_formats
 
-from hrl4in_jax import plots, train
+from hrl4in_jax import plots, train, xla_flags
 from hrl4in_jax.eval import (
     evaluate_all_starts,
     evaluate_run,
@@ -43,6 +43,7 @@ from hrl4in_jax.eval import (
 from hrl4in_jax.eval.summary import seed_records
 from hrl4in_jax.evaluate import table
 
+xla_flags.apply()  # the package's XLA flags (deterministic GPU ops), before any jax work
 set_matplotlib_formats("png")  # figures are built without pyplot; show them as PNG
 
 # %% tags=["parameters"]

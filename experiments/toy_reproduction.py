@@ -29,6 +29,7 @@ import numpy as np
 import tyro
 from units import Row, UnitArgs, curves_figure, iqm_text, run_rows, write_table
 
+from hrl4in_jax import xla_flags
 from hrl4in_jax.envs.toy import figures as toy_figures
 from hrl4in_jax.envs.toy import layout
 from hrl4in_jax.envs.toy.subgoals import SELECTOR_NAMES
@@ -204,6 +205,7 @@ def report(args: Args, results: dict[str, dict], out: Path) -> str:
 
 
 def main(args: Args) -> int:
+    xla_flags.apply()  # before anything starts a jax backend
     return run_rows(args, ROWS, evaluate_unit, lambda results, out: report(args, results, out))
 
 

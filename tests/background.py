@@ -22,6 +22,8 @@ from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
 
+from hrl4in_jax import xla_flags
+
 _lock = threading.Lock()
 _children: set[subprocess.Popen] = set()
 _stopped = threading.Event()
@@ -122,10 +124,11 @@ def run(args: list[str], timeout_s: float = 300, **kwargs) -> subprocess.Complet
     return finish(spawn(args, **kwargs), timeout_s)
 
 
-def package_flags_env() -> dict[str, str]:
-    """This environment on the CPU, without XLA flags: a child gets only those the package sets."""
+def package_flags_env(flags: str = "") -> dict[str, str]:
+    """This environment on the CPU whose XLA flags are `flags` and those the package's entry
+    points set (`xla_flags.with_package_flags`), whatever this process has."""
     env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
-    return dict(env, JAX_PLATFORMS="cpu")
+    return dict(env, JAX_PLATFORMS="cpu", XLA_FLAGS=xla_flags.with_package_flags(flags))
 
 
 def fresh_python(script: str, timeout_s: float = 300) -> subprocess.CompletedProcess:

@@ -1,7 +1,12 @@
-"""Shared test hooks: the background jobs some tests read."""
+"""Shared test hooks: the package's XLA flags for in-process tests, and the background jobs
+some tests read."""
 
 import background
 import pytest
+
+from hrl4in_jax import xla_flags
+
+xla_flags.apply()  # as the CLIs do: in-process tests run under the flags training runs get
 
 
 @pytest.hookimpl(trylast=True)  # after -k and -m have deselected

@@ -1,9 +1,11 @@
-"""The XLA flags the package sets, and a regression: a program vmapped over seeds that hung
-jaxlib 0.10's CPU runtime. (The scheduler deadlock's regression is the HRL4IN learning check,
-`tests/learners/test_hrl4in.py`, which runs its program in a fresh process for that reason.)"""
+"""The XLA flags the package's entry points set (importing it sets none), and a regression: a
+program vmapped over seeds that hung jaxlib 0.10's CPU runtime. (The scheduler deadlock's
+regression is the HRL4IN learning check, `tests/learners/test_hrl4in.py`, which runs its program
+in a fresh process for that reason.)"""
 
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import background
@@ -52,3 +54,26 @@ def test_other_jaxlib_versions_get_only_the_gpu_flag(monkeypatch):
     monkeypatch.delenv("XLA_FLAGS", raising=False)
     xla_flags.apply()
     assert os.environ["XLA_FLAGS"] == f"{xla_flags.GPU_DETERMINISM_FLAG}=true"
+
+
+IMPORT_THEN_CLI = """
+import os, sys
+import hrl4in_jax, hrl4in_jax.envs, hrl4in_jax.learners, hrl4in_jax.eval
+print(repr(os.environ.get("XLA_FLAGS")))
+from hrl4in_jax import train
+assert train.main(["toy-quick", "--num-envs", "0"]) == 2  # bad input: flags set, then refused
+print(repr(os.environ.get("XLA_FLAGS")))
+"""
+
+
+@background.job
+def import_then_cli(folder: Path) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in background.package_flags_env().items() if k != "XLA_FLAGS"}
+    return background.run([sys.executable, "-c", IMPORT_THEN_CLI], 240, env=env)
+
+
+def test_importing_sets_no_flags_and_the_cli_sets_them_at_entry():
+    run = import_then_cli.result()
+    printed = run.stdout.strip().splitlines()
+    assert printed[0] == "None", run.stderr[-2000:]
+    assert xla_flags.GPU_DETERMINISM_FLAG in printed[-1], run.stderr[-2000:]

@@ -22,6 +22,7 @@ from typing import Annotated, Any
 import jax
 import tyro
 
+from hrl4in_jax import xla_flags
 from hrl4in_jax.envs import registry
 from hrl4in_jax.eval.batch import evaluate_run
 from hrl4in_jax.eval.run_loading import LoadedRun, load_run
@@ -143,6 +144,7 @@ def check_out(out: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Runs the CLI; returns the exit code (0 done, 2 bad input, 74 `--out` not written)."""
+    xla_flags.apply()  # before anything starts a jax backend
     try:
         args = parse_cli(
             EvalArgs, sys.argv[1:] if argv is None else argv, prog="python -m hrl4in_jax.evaluate"

@@ -22,6 +22,7 @@ from typing import Annotated, Literal
 import jax
 import tyro
 
+from hrl4in_jax import xla_flags
 from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.learners.registry import entry, make_learner
 from hrl4in_jax.presets import DEFAULT_PRESET, PRESETS
@@ -130,6 +131,7 @@ def prepare(preset: str, train: TrainConfig, run: RunConfig) -> tuple[RunFolder,
 
 def main(argv: list[str] | None = None) -> int:
     """Runs the CLI; returns the exit code (see `EXIT_CODES`)."""
+    xla_flags.apply()  # before anything starts a jax backend
     try:
         preset, train, run = parse(sys.argv[1:] if argv is None else argv)
         distributed.initialize(run.distributed)  # before anything touches a device

@@ -1,5 +1,6 @@
-"""XLA flags the package sets before jax starts its backends; a user's own XLA_FLAGS setting of
-any of them wins.
+"""XLA flags the package's entry points (the CLIs, benchmarks, experiments, the notebook) set
+before jax starts its backends; importing the package sets none. A user's own XLA_FLAGS setting
+of any of them wins; a program of one's own that wants them calls `apply()` before any jax work.
 
 - `--xla_gpu_deterministic_ops=true`: the same config and seed give the same numbers in every
   process on the same GPU, so a run resumed from a checkpoint continues the identical trajectory.
@@ -25,17 +26,22 @@ AFFECTED_JAXLIB = ("0.10.",)
 
 
 def apply() -> None:
-    """Appends the flags above to XLA_FLAGS, each unless XLA_FLAGS already names it."""
-    _add(GPU_DETERMINISM_FLAG, "true")
+    """Adds the flags above to this process's XLA_FLAGS (`with_package_flags`)."""
+    flags = with_package_flags(os.environ.get("XLA_FLAGS", ""))
+    if flags:
+        os.environ["XLA_FLAGS"] = flags
+
+
+def with_package_flags(flags: str) -> str:
+    """`flags` with the flags above appended, each unless `flags` already names it."""
+    wanted = [(GPU_DETERMINISM_FLAG, "true")]
     try:
         version = importlib.metadata.version("jaxlib")
     except importlib.metadata.PackageNotFoundError:
-        return
+        version = ""
     if version.startswith(AFFECTED_JAXLIB):
-        _add(CPU_SCHEDULER_FLAG, "false")
-
-
-def _add(flag: str, value: str) -> None:
-    flags = os.environ.get("XLA_FLAGS", "")
-    if flag not in flags:
-        os.environ["XLA_FLAGS"] = f"{flags} {flag}={value}".strip()
+        wanted.append((CPU_SCHEDULER_FLAG, "false"))
+    for flag, value in wanted:
+        if flag not in flags:
+            flags = f"{flags} {flag}={value}".strip()
+    return flags

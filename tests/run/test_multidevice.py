@@ -20,7 +20,7 @@ SCRIPT = Path(__file__).with_name("multidevice_main.py")
 @background.job
 def multidevice(folder: Path) -> dict:
     """The JSON report of `multidevice_main.py` (4 forced CPU devices)."""
-    env = dict(background.package_flags_env(), XLA_FLAGS="--xla_force_host_platform_device_count=4")
+    env = background.package_flags_env("--xla_force_host_platform_device_count=4")
     run = background.run([sys.executable, str(SCRIPT)], 540, env=env)
     assert run.returncode == 0, run.stderr[-3000:]
     return json.loads(run.stdout.strip().splitlines()[-1])
