@@ -32,7 +32,7 @@ import tyro
 from matplotlib.figure import Figure
 from units import Row, UnitArgs, curves_figure, iqm_text, run_rows, write_table
 
-from hrl4in_jax import save_policy, xla_flags
+from hrl4in_jax import plots, save_policy, xla_flags
 from hrl4in_jax.envs.door import constants as C
 from hrl4in_jax.envs.door import figures as door_figures
 from hrl4in_jax.envs.door.ids import DoorIds
@@ -216,10 +216,62 @@ def failed_positions_figure(results: dict[str, dict], path: Path) -> None:
     save(fig, path)
 
 
+# Panels of the HAC diagnostics figure: {panel: {line label: logged metric}}
+HAC_PANELS = {
+    "subgoal / goal hit rate": {
+        "level 0 subgoals": "low/subgoal_hit_rate",
+        "level 1 goals": "high/goal_hit_rate",
+        "level 1 penalised": "high/penalty_rate",
+    },
+    "share of replay with hindsight goals": {
+        "level 0": "low/share_hindsight_goal",
+        "level 1": "high/share_hindsight_goal",
+    },
+    "share with reward 0": {
+        "level 1, real goals": "high/zero_reward_real_goal",
+        "level 1, hindsight goals": "high/zero_reward_hindsight_goal",
+    },
+    "goal's distance from its sequence start": {
+        "level 1, real": "high/goal_from_start_real",
+        "level 1, hindsight": "high/goal_from_start_hindsight",
+    },
+    "Q range": {
+        "level 0 min": "low/q_min",
+        "level 0 max": "low/q_max",
+        "level 1 min": "high/q_min",
+        "level 1 max": "high/q_max",
+    },
+}
+
+
+def hac_diagnostics_figure(row: dict, path: Path) -> bool:
+    """HAC's diagnostics over training (IQM over seeds), one panel per `HAC_PANELS` entry with
+    the metrics every unit logged; False when none was."""
+    n = min(len(u["curves"]["env_steps"]) for u in row["units"])  # [n] points, all units
+    steps = np.asarray(row["units"][0]["curves"]["env_steps"][:n], np.float64)
+    panels = {}
+    for panel, lines in HAC_PANELS.items():
+        logged = {
+            label: np.concatenate(
+                [np.asarray(u["curves"][m][:n], np.float64).reshape(n, -1) for u in row["units"]],
+                axis=1,
+            )  # [n, seeds]
+            for label, m in lines.items()
+            if all(m in u["curves"] for u in row["units"])
+        }
+        if logged:
+            panels[panel] = {label: (steps, v) for label, v in logged.items()}
+    if panels:
+        plots.curves_figure(panels, path=path)
+    return bool(panels)
+
+
 def report(args: Args, results: dict[str, dict], out: Path) -> str:
     """The table and figures of the evaluated rows; returns the table."""
     curves_figure(results, out / "learning_curves.png")
     failed_positions_figure(results, out / "failed_final_positions.png")
+    if "hac" in results:
+        hac_diagnostics_figure(results["hac"], out / "hac_diagnostics.png")
     return write_table(out, *table(args, results))
 
 

@@ -162,13 +162,12 @@ CURVE_METRICS = ("success", "episode_return", "energy_saving")
 
 
 def training_curves(run_dir: Path) -> dict[str, list]:
-    """Per chunk of `metrics.jsonl`: env steps and each of `CURVE_METRICS` the run logs
-    (per seed)."""
+    """Per chunk of `metrics.jsonl`: env steps and every metric that each chunk logs (per seed;
+    `CURVE_METRICS` are the ones every row's figure shows)."""
     records = [r for r in read_records(run_dir / "metrics.jsonl") if "success" in r]
+    names = set.intersection(*(set(r) for r in records)) if records else set()
     curves = {"env_steps": [r["env_steps"] for r in records]}
-    for metric in CURVE_METRICS:
-        if all(metric in r for r in records):
-            curves[metric] = [r[metric] for r in records]
+    curves.update({m: [r[m] for r in records] for m in sorted(names - {"env_steps"})})
     return curves
 
 

@@ -76,3 +76,32 @@ def test_report_puts_the_papers_row_beside_ours(tmp_path):
     assert data["hrl4in"]["figures"]["dir"] == "units/hrl4in/seeds0-1"
     assert (tmp_path / "learning_curves.png").is_file()
     assert (tmp_path / "failed_final_positions.png").is_file()
+
+
+def _hac_unit(seeds: int, metrics: tuple[str, ...]) -> dict:
+    curves = {"env_steps": [10, 20, 30]}
+    curves.update({m: np.full((3, seeds), 0.5).tolist() for m in metrics})
+    return {"curves": curves}
+
+
+def test_hac_diagnostics_draw_the_panels_every_unit_logged(tmp_path):
+    logged = ("low/subgoal_hit_rate", "high/goal_hit_rate", "high/q_min", "high/q_max")
+    row = {"units": [_hac_unit(2, logged), _hac_unit(1, logged + ("low/q_min",))]}
+    assert repro.hac_diagnostics_figure(row, tmp_path / "diag.png")
+    assert (tmp_path / "diag.png").stat().st_size > 0
+    # "low/q_min" is in one unit only: its line is left out, the panel keeps the others
+    row = {"units": [_hac_unit(1, ("success",))]}
+    assert not repro.hac_diagnostics_figure(row, tmp_path / "none.png")
+    assert not (tmp_path / "none.png").exists()
+
+
+def test_training_curves_keep_every_metric_each_chunk_logs(tmp_path):
+    lines = [
+        {"update": 1, "env_steps": 8, "success": [0.0], "low/q_min": [-3.0], "once": 1},
+        {"update": 2, "env_steps": 16, "success": [1.0], "low/q_min": [-2.0]},
+        {"update": 2, "status": "complete"},  # not a chunk: no success
+    ]
+    (tmp_path / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in lines))
+    curves = units.training_curves(tmp_path)
+    assert curves["env_steps"] == [8, 16] and curves["low/q_min"] == [[-3.0], [-2.0]]
+    assert "once" not in curves and curves["success"] == [[0.0], [1.0]]
