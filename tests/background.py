@@ -17,6 +17,7 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import Future
 from pathlib import Path
@@ -28,6 +29,7 @@ _lock = threading.Lock()
 _children: set[subprocess.Popen] = set()
 _stopped = threading.Event()
 _root: list[Path] = []  # the session's folder for the jobs' files, made on first use
+durations: dict[str, float] = {}  # wall-clock seconds of each finished job, by its name
 
 
 class Job:
@@ -47,10 +49,13 @@ class Job:
     def _run(self) -> None:
         if _stopped.is_set() or not self._future.set_running_or_notify_cancel():
             return
+        start = time.perf_counter()
         try:
             self._future.set_result(self.fn(Path(tempfile.mkdtemp(dir=_folder()))))
         except BaseException as e:  # handed to the test that reads the result
             self._future.set_exception(e)
+        name = f"{self.fn.__module__}.{self.fn.__name__}"
+        durations[name] = time.perf_counter() - start
 
 
 def job(fn: Callable[[Path], Any]) -> Job:

@@ -20,3 +20,11 @@ def pytest_collection_modifyitems(session, config, items):
 
 def pytest_sessionfinish(session, exitstatus):
     background.stop()
+
+
+def pytest_terminal_summary(terminalreporter):
+    """How long each background job took (they run beside the tests, one at a time)."""
+    if background.durations:
+        terminalreporter.section("background jobs")
+        for name, seconds in sorted(background.durations.items(), key=lambda kv: -kv[1]):
+            terminalreporter.write_line(f"{seconds:7.1f} s  {name}")
