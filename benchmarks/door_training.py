@@ -8,7 +8,7 @@ do) or `train` (the preset's compiled update, vmapped over `--num-seeds`, with `
 depth changed; the rest of the preset as it is). `compile_s` includes the first call.
 
     python benchmarks/door_training.py --depths 0 16 64 --envs 256 4096
-    JAX_PLATFORMS=cpu python benchmarks/door_training.py --depths 8 --envs 2 --num-steps 4 \
+    JAX_PLATFORMS=cpu python benchmarks/door_training.py --depths 16 --envs 4 --num-steps 4 \
         --presets door-ppo --min-seconds 1 --network-scale 0.03125
 """
 
@@ -25,16 +25,27 @@ from train_throughput import measure
 from hrl4in_jax import xla_flags
 from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.envs import AutoReset, registry
+from hrl4in_jax.envs.door.config import DoorConfig
 from hrl4in_jax.presets import PRESETS
 
 RESETS = ("none", "every step", "cached")
 
 
+def door_options(preset: str, depth: int, args) -> DoorConfig:
+    """The preset's door options with the depth resolution (0: off) and solver settings."""
+    return dataclasses.replace(
+        PRESETS[preset].config.env.door,
+        depth_resolution=depth or None,
+        solver_iterations=args.solver_iterations,
+        line_search_iterations=args.line_search_iterations,
+    )
+
+
 def door_config(preset: str, depth: int, num_envs: int, args) -> TrainConfig:
-    """The preset with another env count, depth resolution (0: off) and, for CPU smoke runs,
-    networks scaled by `--network-scale`."""
+    """The preset with another env count, `door_options` and, for CPU smoke runs, networks
+    scaled by `--network-scale`."""
     base = PRESETS[preset].config
-    door = dataclasses.replace(base.env.door, depth_resolution=depth or None)
+    door = door_options(preset, depth, args)
     network = base.network
     if args.network_scale != 1.0:
         scaled = lambda n: max(1, int(n * args.network_scale))
@@ -54,10 +65,7 @@ def door_config(preset: str, depth: int, num_envs: int, args) -> TrainConfig:
 
 def bare(depth: int, num_envs: int, reset: str, args) -> dict:
     """Env steps/s of the door env alone under random commands, with the given auto-reset."""
-    options = dataclasses.replace(
-        PRESETS["door-ppo"].config.env.door, depth_resolution=depth or None
-    )
-    env = registry.make("door", options)
+    env = registry.make("door", door_options("door-ppo", depth, args))
     if reset != "none":
         env = AutoReset(env, cached=reset == "cached")
     step = jax.vmap(env.step)
@@ -100,11 +108,16 @@ def main() -> None:
     parser.add_argument("--min-seconds", type=float, default=5.0)
     parser.add_argument("--network-scale", type=float, default=1.0, help="for CPU smoke runs")
     parser.add_argument("--no-bare", action="store_true", help="skip the bare-env lines")
+    parser.add_argument("--solver-iterations", type=int, help="default: the model's (6)")
+    parser.add_argument("--line-search-iterations", type=int, help="default: the model's (8)")
     args = parser.parse_args()
     device = {"device": jax.devices()[0].device_kind, "jax_version": jax.__version__}
+    opt = registry.make("door", door_options("door-ppo", 0, args)).unwrapped.model.opt
+    solver = [int(opt.iterations), int(opt.ls_iterations)]  # solver / line search
     for depth in args.depths:
         for num_envs in args.envs:
             common = dict(device, depth=depth, num_envs=num_envs, num_steps=args.num_steps)
+            common["solver_iterations"] = solver
             if not args.no_bare:
                 for reset in RESETS:
                     line = dict(

@@ -23,6 +23,11 @@ class DoorConfig:
     reward_progress: float = C.REWARD_WEIGHTS["progress"]
     reward_energy: float = C.REWARD_WEIGHTS["energy"]
     reward_collision: float = C.REWARD_WEIGHTS["collision"]
+    solver_iterations: int | None = None
+    """The constraint solver's iterations per physics substep; None: the model's (6). Fewer
+    shorten every step (under vmap the solver runs until its slowest env converges)."""
+    line_search_iterations: int | None = None
+    """The solver's line-search iterations; None: the model's (8)."""
 
     @property
     def reward_weights(self) -> dict[str, float]:
@@ -36,3 +41,6 @@ class DoorConfig:
             check_positive_int(f"{prefix}.depth_resolution", self.depth_resolution)
         for name in C.REWARD_WEIGHTS:
             check_finite(f"{prefix}.reward_{name}", getattr(self, f"reward_{name}"))
+        for name in ("solver_iterations", "line_search_iterations"):
+            if getattr(self, name) is not None:
+                check_positive_int(f"{prefix}.{name}", getattr(self, name))

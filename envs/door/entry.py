@@ -17,6 +17,8 @@ def make(config: DoorConfig):
         max_steps=config.max_steps,
         stage_bonus=config.stage_bonus,
         reward_weights=config.reward_weights,
+        solver_iterations=config.solver_iterations,
+        line_search_iterations=config.line_search_iterations,
     )
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
 
 import jax
@@ -69,6 +70,7 @@ class DoorEnv(Env):
     ray-cast depth image `obs["depth"]` (uint8). `stage_bonus` pays +15 whenever the task phase
     advances. `reward_weights` (a `RewardWeights` or a mapping of term name to weight) weighs
     the four reward terms; the paper's by default, and the metrics report each term unweighted.
+    `solver_iterations` / `line_search_iterations` override the model's solver settings.
     """
 
     def __init__(
@@ -78,6 +80,8 @@ class DoorEnv(Env):
         stage_bonus: bool = False,
         model: mujoco.MjModel | None = None,
         reward_weights: rewards.RewardWeights | Mapping[str, float] = rewards.PAPER_WEIGHTS,
+        solver_iterations: int | None = None,
+        line_search_iterations: int | None = None,
     ):
         if depth_resolution is not None and depth_resolution < 1:
             raise ValueError(
@@ -90,6 +94,10 @@ class DoorEnv(Env):
             if model is not None
             else mujoco.MjModel.from_xml_path(str(mjcf.path(C.WORLD_XML)))
         )
+        if solver_iterations is not None or line_search_iterations is not None:
+            self.model = copy.copy(self.model)  # a model passed in stays as it was
+            self.model.opt.iterations = solver_iterations or self.model.opt.iterations
+            self.model.opt.ls_iterations = line_search_iterations or self.model.opt.ls_iterations
         substeps = C.CONTROL_DT_S / self.model.opt.timestep
         if abs(substeps - round(substeps)) > 1e-6:
             raise ValueError(

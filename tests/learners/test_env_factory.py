@@ -92,6 +92,7 @@ def test_added_config_fields_are_validated(section, field, value, message):
         (EnvConfig(toy=ToyConfig(max_steps=0)), "env.toy.max_steps: expected a positive integer"),
         (EnvConfig(name="door", door=DoorConfig(depth_resolution=0)), "env.door.depth_resolution"),
         (EnvConfig(name="door", door=DoorConfig(reward_energy=float("nan"))), "env.door.reward_e"),
+        (EnvConfig(name="door", door=DoorConfig(solver_iterations=0)), "env.door.solver_iter"),
     ],
 )
 def test_the_chosen_envs_section_is_validated(env, message):

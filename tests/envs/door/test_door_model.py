@@ -1,4 +1,5 @@
-"""The MJCF files: they load in MuJoCo and MJX and keep the collision model cheap."""
+"""The MJCF files: they load in MuJoCo and MJX and keep the collision model cheap; the solver
+settings a config may override."""
 
 import mujoco
 import numpy as np
@@ -6,7 +7,10 @@ import pytest
 from mujoco import mjx
 
 from hrl4in_jax import mjcf
+from hrl4in_jax.envs import registry
 from hrl4in_jax.envs.door import constants as C
+from hrl4in_jax.envs.door.config import DoorConfig
+from hrl4in_jax.envs.door.env import DoorEnv
 from hrl4in_jax.envs.door.ids import DoorIds
 
 
@@ -71,3 +75,14 @@ def test_missing_name_is_a_clear_error(model):
     spec.delete(spec.camera(C.DEPTH_CAMERA))
     with pytest.raises(ValueError, match="camera 'depth_camera'"):
         DoorIds.resolve(spec.compile())
+
+
+def test_solver_iterations_reach_both_models_and_leave_a_given_model_alone(model):
+    before = (model.opt.iterations, model.opt.ls_iterations)
+    options = DoorConfig(depth_resolution=None, solver_iterations=3, line_search_iterations=4)
+    env = registry.make("door", options).unwrapped
+    assert (env.model.opt.iterations, env.model.opt.ls_iterations) == (3, 4)
+    assert (env.mjx_model.opt.iterations, env.mjx_model.opt.ls_iterations) == (3, 4)
+    only_solver = DoorEnv(depth_resolution=None, model=model, solver_iterations=2)
+    assert (only_solver.model.opt.iterations, only_solver.model.opt.ls_iterations) == (2, 8)
+    assert (model.opt.iterations, model.opt.ls_iterations) == before == (6, 8)
