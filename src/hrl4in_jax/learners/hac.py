@@ -22,7 +22,7 @@ from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.envs.goal_space import GoalSpace
 from hrl4in_jax.learners.api import EvalPolicy, Learner, Metrics, env_batched_fields
 from hrl4in_jax.learners.env_factory import make_env
-from hrl4in_jax.learners.ppo import all_finite, episode_metrics
+from hrl4in_jax.learners.metrics import all_finite, episode_metrics
 from hrl4in_jax.learners.registry import LearnerEntry
 from hrl4in_jax.nn.goal_mlp import BoundedCritic, GoalActor
 from hrl4in_jax.rl import row_ring

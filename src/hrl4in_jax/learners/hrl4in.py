@@ -20,7 +20,7 @@ from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.envs.core import SubgoalSpace
 from hrl4in_jax.learners.api import EvalPolicy, Learner, Metrics, env_batched_fields
 from hrl4in_jax.learners.env_factory import actor_critic, check_encoder, make_env, make_network
-from hrl4in_jax.learners.ppo import all_finite, episode_metrics
+from hrl4in_jax.learners.metrics import all_finite, episode_metrics
 from hrl4in_jax.learners.registry import LearnerEntry
 from hrl4in_jax.nn.actor_critic import ActorCritic
 from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead, ProductHead, with_std_scale

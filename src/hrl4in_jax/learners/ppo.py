@@ -25,6 +25,7 @@ from hrl4in_jax.learners.api import (
     whole_body_info,
 )
 from hrl4in_jax.learners.env_factory import check_encoder, make_env, make_network
+from hrl4in_jax.learners.metrics import all_finite, episode_metrics
 from hrl4in_jax.learners.registry import LearnerEntry
 from hrl4in_jax.rl.gae import gae
 from hrl4in_jax.rl.learner_update import Sequences, ppo_learner_update, sgd_summary
@@ -43,28 +44,6 @@ class PPOTrainState:
     reset: jax.Array  # [N] bool, the next observation starts an episode
     key: jax.Array  # raw uint32 PRNG key
     update: jax.Array  # int32, updates done so far
-
-
-def episode_metrics(metrics: dict[str, jax.Array]) -> Metrics:
-    """Count and means of the episodes that finished in a rollout (0 where none did), and as
-    `env/<name>` the mean over all steps of each of the env's own metrics (e.g. the door env's
-    `grasped`: the share of steps spent grasping)."""
-    done = metrics["episode_done"].astype(jnp.float32)  # [T, N]
-    count = jnp.sum(done)
-    mean = lambda x: jnp.sum(x.astype(jnp.float32) * done) / jnp.maximum(count, 1.0)
-    own = {k: v for k, v in metrics.items() if not k.startswith("episode_")}
-    return {
-        "episodes": count,
-        "episode_return": mean(metrics["episode_return"]),
-        "episode_length": mean(metrics["episode_length"]),
-        "success": mean(metrics["episode_success"]),
-        **{f"env/{k}": jnp.mean(v.astype(jnp.float32)) for k, v in own.items()},
-    }
-
-
-def all_finite(tree: Any) -> jax.Array:
-    """True when every leaf of `tree` is finite (the non-finite guard of the metrics)."""
-    return jnp.all(jnp.stack([jnp.all(jnp.isfinite(x)) for x in jax.tree.leaves(tree)]))
 
 
 def make_train(config: TrainConfig) -> Learner:
