@@ -26,7 +26,8 @@ import numpy as np
 from hrl4in_jax import xla_flags
 from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.registry import make_learner
-from hrl4in_jax.rl.hrl_rollout import collect_hrl
+from hrl4in_jax.rl.hrl_agent import hrl_agent
+from hrl4in_jax.rl.rollout import collect
 
 # the configs that `train_throughput.py` measures (a sibling script, not a module)
 bench_config = runpy.run_path(str(Path(__file__).with_name("train_throughput.py")))["bench_config"]
@@ -77,10 +78,11 @@ def replay_decisions(config) -> int:
     """HL decisions in one rollout of a fresh policy (what the HL replays each epoch)."""
     setup = hrl4in.make_setup(config)
     state = make_learner(config).init(jax.random.PRNGKey(config.seed))
-    collect = jax.jit(
-        lambda s: collect_hrl(setup, s.hl_params, s.ll_params, s.carry, config.num_steps)[1]
+    agent, carry = hrl_agent(setup), hrl4in.rollout_carry(state.carry)
+    rollout = jax.jit(
+        lambda s, c: collect(setup.env, agent, (s.hl_params, s.ll_params), c, config.num_steps)[1]
     )
-    return int(jnp.sum(collect(state).decision))
+    return int(jnp.sum(rollout(state, carry).agent.decision))
 
 
 def main() -> None:

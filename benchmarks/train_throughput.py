@@ -39,7 +39,7 @@ from hrl4in_jax.learners.env_factory import make_env, make_network
 from hrl4in_jax.learners.registry import make_learner
 from hrl4in_jax.presets import PRESETS
 from hrl4in_jax.rl import options
-from hrl4in_jax.rl.hrl_rollout import ll_observation
+from hrl4in_jax.rl.hrl_agent import ll_observation
 from hrl4in_jax.run.placement import make_placement
 from hrl4in_jax.run.runner import SeedChunks
 

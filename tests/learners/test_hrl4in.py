@@ -16,7 +16,8 @@ from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.api import run_updates
 from hrl4in_jax.nn.actor_critic import unroll
 from hrl4in_jax.nn.heads import SCHEDULE
-from hrl4in_jax.rl.hrl_rollout import collect_hrl, ll_observation
+from hrl4in_jax.rl.hrl_agent import hrl_agent, ll_observation
+from hrl4in_jax.rl.rollout import collect
 
 SMALL = TrainConfig(
     algo="hrl4in",
@@ -51,8 +52,10 @@ def run():
 
 def _collect(ts0, num_steps=32):
     setup = hrl4in.make_setup(SMALL)
-    run = jax.jit(lambda hp, lp, c: collect_hrl(setup, hp, lp, c, num_steps))
-    return setup, *run(ts0.hl_params, ts0.ll_params, ts0.carry)
+    agent = hrl_agent(setup)
+    run = jax.jit(lambda p, c: collect(setup.env, agent, p, c, num_steps))
+    carry, traj = run((ts0.hl_params, ts0.ll_params), hrl4in.rollout_carry(ts0.carry))
+    return setup, carry.memory, traj.agent, traj
 
 
 def test_frozen_hl_keeps_params_and_optimizer_state(run):
@@ -97,42 +100,42 @@ def test_carried_options_replay_exactly_from_their_recorded_decision():
 
 def test_log_probs_are_of_the_unmasked_samples_and_replay_matches(run):
     _, ts0, _, _ = run
-    setup, _, traj = _collect(ts0)
-    obs = ll_observation(traj.obs, traj.ll_extra)
+    setup, _, step, traj = _collect(ts0)
+    obs = ll_observation(traj.obs, step.ll_extra)
     replay = jax.jit(lambda *a: unroll(*a)[1:], static_argnums=0)  # eager replays compile slowly
-    dist, value = replay(setup.ll_model, ts0.ll_params, ts0.carry.ll_hidden, obs, traj.decision)
-    np.testing.assert_allclose(dist.log_prob(traj.ll_action), traj.ll_log_prob, atol=1e-5)
-    np.testing.assert_allclose(value, traj.ll_value, atol=1e-5)
+    dist, value = replay(setup.ll_model, ts0.ll_params, ts0.carry.ll_hidden, obs, step.decision)
+    np.testing.assert_allclose(dist.log_prob(step.ll.action), step.ll.log_prob, atol=1e-5)
+    np.testing.assert_allclose(value, step.ll.value, atol=1e-5)
     # Some stored LL actions command a component that the selector masked out.
-    masked = np.asarray(traj.ll_extra["action_mask"]) == 0
-    assert np.any((np.asarray(traj.ll_action) != 0) & masked)
+    masked = np.asarray(step.ll_extra["action_mask"]) == 0
+    assert np.any((np.asarray(step.ll.action) != 0) & masked)
     hl_dist, hl_value = replay(
         setup.hl_model,
         ts0.hl_params,
         ts0.carry.hl_hidden,
         traj.obs,
-        traj.episode_start,
-        traj.decision,
+        step.hl.reset,
+        step.decision,
     )
-    dec = np.asarray(traj.decision)
-    hl_logp = np.asarray(hl_dist.log_prob(traj.hl_action))
-    np.testing.assert_allclose(hl_logp[dec], np.asarray(traj.hl_log_prob)[dec], atol=1e-4)
-    np.testing.assert_allclose(np.asarray(hl_value)[dec], np.asarray(traj.hl_value)[dec], atol=1e-5)
+    dec = np.asarray(step.decision)
+    hl_logp = np.asarray(hl_dist.log_prob(step.hl.action))
+    np.testing.assert_allclose(hl_logp[dec], np.asarray(step.hl.log_prob)[dec], atol=1e-4)
+    np.testing.assert_allclose(np.asarray(hl_value)[dec], np.asarray(step.hl.value)[dec], atol=1e-5)
 
 
 def test_options_carry_over_and_respect_t(run):
     _, ts0, _, _ = run
-    _, carry, traj = _collect(ts0)
-    dec = np.asarray(traj.decision)
+    _, memory, step, _ = _collect(ts0)
+    dec = np.asarray(step.decision)
     assert dec[0].all()  # every env starts with a decision
-    length = np.asarray(traj.option_length)
+    length = np.asarray(step.option_length)
     assert length.max() <= TOY_HRL.option_len == 4
     # The next step after an option end is a decision; otherwise the option continues.
-    ended = np.asarray(traj.option_end)
+    ended = np.asarray(step.option_end)
     np.testing.assert_array_equal(dec[1:], ended[:-1])
-    np.testing.assert_array_equal(np.asarray(carry.options.need_decision), ended[-1])
+    np.testing.assert_array_equal(np.asarray(memory.options.need_decision), ended[-1])
     # The selector only changes at decisions.
-    sel = np.asarray(traj.selector)
+    sel = np.asarray(step.selector)
     assert np.all((sel[1:] == sel[:-1]) | dec[1:])
 
 

@@ -7,7 +7,13 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from hrl4in_jax.rl.hl_entries import HLRecord, hl_rows, record_step, trained_decisions
+from hrl4in_jax.rl.hl_entries import (
+    HLRecord,
+    hl_rows,
+    record_decision,
+    record_reward,
+    trained_decisions,
+)
 from hrl4in_jax.rl.learner_update import Sequences, pack_counted
 from hrl4in_jax.rl.option_gae import option_gae
 
@@ -101,7 +107,8 @@ def _ours(d, rollouts, T, smdp, timeout_terminal):
         reward=jnp.zeros(N),
     )
     need_decision, length = np.ones(N, bool), np.zeros(N, np.int32)
-    step = jax.jit(record_step)
+    # the agent's record update: the decision in `act`, the env reward in `observe`
+    step = jax.jit(lambda r, d, decided, rew: record_reward(record_decision(r, d, decided), rew))
     out = []
     for r in range(rollouts):
         s = slice(r * T, (r + 1) * T)

@@ -1,8 +1,9 @@
 """The policies an evaluation runs: a learner's trained one, or a plain callable.
 
-Learned policies come from the learner registry (each learner's `eval_policy` acts through its
-own step functions); `callable_policy` wraps a memoryless function such as the toy solver or a
-scripted expert. Both are `learners.api.EvalPolicy`s.
+Learned policies come from the learner registry (flat PPO and HRL4IN run the agents they train
+with, `rl.agent.Agent`, through `learners.api.agent_policy`; HAC its own step functions);
+`callable_policy` wraps a memoryless function such as the toy solver or a scripted expert. Both
+are `learners.api.EvalPolicy`s.
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ import jax
 from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.envs.core import State
 from hrl4in_jax.learners import registry
-from hrl4in_jax.learners.api import EvalPolicy, no_options, whole_body_info
+from hrl4in_jax.learners.api import EvalPolicy, whole_body_info
+from hrl4in_jax.rl.agent import no_options
 
 
 def callable_policy(fn: Callable[[State, jax.Array], jax.Array], full_body: int) -> EvalPolicy:

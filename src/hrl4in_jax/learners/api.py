@@ -2,7 +2,8 @@
 
 The run layer vmaps a `Learner`'s pure `init` and `update` over seeds, jits `run_updates` once
 for a chunk of K updates, and does logging and checkpointing between chunks; nothing inside
-reaches the host. The evaluator runs a learner's `EvalPolicy` (see `eval.episodes`).
+reaches the host. The evaluator runs a learner's `EvalPolicy` (see `eval.episodes`); flat PPO's
+and HRL4IN's are `agent_policy` of the agent each trains with.
 """
 
 from __future__ import annotations
@@ -14,9 +15,9 @@ import jax
 import jax.numpy as jnp
 
 from hrl4in_jax.envs.core import State
+from hrl4in_jax.rl.agent import Agent, Info
 
 Metrics = dict[str, jax.Array]
-Info = dict[str, jax.Array]
 
 
 def nothing_env_batched(state: Any) -> Any:
@@ -78,7 +79,16 @@ def whole_body_info(num_envs: int, full_body: int) -> Info:
     }
 
 
-def no_options(params: Any, carry: Any, state: State) -> tuple[Any, Info]:
-    """`observe` of a policy without options: no option ever ends."""
-    none = jnp.zeros_like(state.terminated)
-    return carry, {"option_end": none, "reached": none}
+def agent_policy(agent: Agent, act_info: Callable[[Any, Any], Info]) -> EvalPolicy:
+    """`agent` as the evaluator runs it, `act_info(memory, acted)` giving `act`'s info. An agent
+    that takes one key gets the evaluator's key itself; one that takes several, splits of it."""
+
+    def init(params, first):
+        return agent.init(params, first.obs)
+
+    def act(params, memory, state, key):
+        keys = (key,) if agent.num_keys == 1 else tuple(jax.random.split(key, agent.num_keys))
+        memory, action, acted = agent.act(params, memory, state.obs, keys)
+        return memory, action, act_info(memory, acted)
+
+    return EvalPolicy(init=init, act=act, observe=agent.observe)

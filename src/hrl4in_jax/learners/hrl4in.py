@@ -1,10 +1,10 @@
 """HRL4IN: a high level that sets relative subgoals and an embodiment selector, a masked low
 level rewarded intrinsically, both recurrent PPO learners, in one compiled update.
 
-One update = the two-level rollout scan → LL GAE (option ends terminal) and HL GAE over the
-options that end in the rollout (one carried in from the last rollout included, one still
-running deferred: the authors' asynchronous storage) → PPO epochs for each level. Flat PPO's
-pieces (networks, loss, epochs, GAE) are reused.
+One update = the rollout scan of the two-level agent (`rl.hrl_agent`) → LL GAE (option ends
+terminal) and HL GAE over the options that end in the rollout (one carried in from the last
+rollout included, one still running deferred: the authors' asynchronous storage) → PPO epochs
+for each level. Flat PPO's pieces (networks, loss, epochs, GAE) are reused.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ import numpy as np
 from flax import struct
 
 from hrl4in_jax.config import TrainConfig
-from hrl4in_jax.envs.core import SubgoalSpace
-from hrl4in_jax.learners.api import EvalPolicy, Learner, Metrics, env_batched_fields
+from hrl4in_jax.envs.core import State, SubgoalSpace
+from hrl4in_jax.learners.api import EvalPolicy, Learner, Metrics, agent_policy, env_batched_fields
 from hrl4in_jax.learners.env_factory import actor_critic, check_encoder, make_env, make_network
 from hrl4in_jax.learners.metrics import all_finite, episode_metrics
 from hrl4in_jax.learners.registry import LearnerEntry
@@ -27,17 +27,39 @@ from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead, ProductHead, wi
 from hrl4in_jax.rl import options as opts
 from hrl4in_jax.rl.gae import gae
 from hrl4in_jax.rl.hl_entries import HLRecord, hl_rows, trained_decisions
-from hrl4in_jax.rl.hrl_rollout import (
-    HRLCarry,
-    HRLSetup,
-    HRLTransition,
-    act_hrl,
-    collect_hrl,
-    ll_observation,
-)
+from hrl4in_jax.rl.hrl_agent import HRLAct, HRLMemory, HRLSetup, hrl_agent, ll_observation
 from hrl4in_jax.rl.learner_update import Sequences, pack_counted, ppo_learner_update, sgd_summary
 from hrl4in_jax.rl.option_gae import option_gae
 from hrl4in_jax.rl.ppo_update import make_optimizer
+from hrl4in_jax.rl.rollout import RolloutCarry, Transition, collect
+
+
+@struct.dataclass
+class HRLCarry:
+    """What one rollout hands the next (an option may run on across the boundary): the
+    rollout's carry with the agent's memory spelled out, as checkpoints store it."""
+
+    env_state: State  # batched over envs
+    ll_hidden: jax.Array  # [N, G]
+    hl_hidden: jax.Array  # [N, G], the HL's state after its last decision
+    episode_start: jax.Array  # [N] bool, the current observation starts an episode
+    options: opts.Options
+    hl_record: HLRecord  # the running option's HL decision
+    key: jax.Array
+
+
+def rollout_carry(c: HRLCarry) -> RolloutCarry:
+    """`c` as the rollout scan carries it."""
+    memory = HRLMemory(c.ll_hidden, c.hl_hidden, c.episode_start, c.options, c.hl_record)
+    return RolloutCarry(c.env_state, memory, c.key)
+
+
+def hrl_carry(c: RolloutCarry) -> HRLCarry:
+    """The rollout scan's carry `c` as the train state holds it."""
+    m = c.memory
+    return HRLCarry(
+        c.env_state, m.ll_hidden, m.hl_hidden, m.episode_start, m.options, m.hl_record, c.key
+    )
 
 
 @struct.dataclass
@@ -68,7 +90,7 @@ def make_hl_network(space: SubgoalSpace, config: TrainConfig) -> ActorCritic:
 
 
 def make_setup(config: TrainConfig) -> HRLSetup:
-    """The static pieces of the two-level rollout for `config`: env, subgoal space, networks."""
+    """The static pieces of the two-level agent for `config`: env, subgoal space, networks."""
     env = make_env(config.env)
     check_encoder(env, config.network)
     space = getattr(env.unwrapped, "subgoal_space", None)
@@ -108,6 +130,7 @@ def make_train(config: TrainConfig) -> Learner:
     ll_opt = make_optimizer(config.ppo.max_grad_norm)
     hl_opt = make_optimizer(hrl.hl.max_grad_norm)
     num_envs, num_steps, num_updates = config.num_envs, config.num_steps, config.num_updates
+    agent = hrl_agent(setup)
 
     def init(key: jax.Array) -> HRLTrainState:
         key, env_key, hl_key, ll_key, sample_key = jax.random.split(key, 5)
@@ -118,18 +141,8 @@ def make_train(config: TrainConfig) -> Learner:
         hl_params = setup.hl_model.init(hl_key, hidden, env_state.obs, start)
         ll_obs = ll_observation(env_state.obs, opts.ll_inputs(space, options, env_state.obs))
         ll_params = setup.ll_model.init(ll_key, hidden, ll_obs, start)
-        _, hl_dist, hl_value = setup.hl_model.apply(hl_params, hidden, env_state.obs, start)
-        zeros = jnp.zeros_like(hl_value)
-        no_record = HLRecord(  # in place of a running option's decision: none is carried yet
-            obs=env_state.obs,
-            hidden=hidden,
-            episode_start=start,
-            action=jax.tree.map(jnp.zeros_like, hl_dist.mode()),
-            log_prob=zeros,
-            value=zeros,
-            reward=zeros,
-        )
-        carry = HRLCarry(env_state, hidden, hidden, start, options, no_record, sample_key)
+        memory = agent.init((hl_params, ll_params), env_state.obs)
+        carry = hrl_carry(RolloutCarry(env_state, memory, sample_key))
         return HRLTrainState(
             hl_params=hl_params,
             hl_opt_state=hl_opt.init(hl_params),
@@ -150,7 +163,9 @@ def make_train(config: TrainConfig) -> Learner:
             ts = ts.replace(hl_params=with_std_scale(ts.hl_params, std_scale))
         key, hl_sgd_key, ll_sgd_key = jax.random.split(ts.carry.key, 3)
         start = ts.carry.replace(key=key)
-        carry, traj = collect_hrl(setup, ts.hl_params, ts.ll_params, start, num_steps)
+        params = (ts.hl_params, ts.ll_params)
+        end, traj = collect(env, agent, params, rollout_carry(start), num_steps)
+        carry = hrl_carry(end)
         ll_params, ll_opt_state, ll_sgd = _update_ll(ts, start, carry, traj, ll_sgd_key)
         hl_params, hl_opt_state, hl_sgd = _update_hl(ts, start, carry, traj, hl_sgd_key)
         frozen = ts.update < hrl.hl_freeze_updates
@@ -172,7 +187,7 @@ def make_train(config: TrainConfig) -> Learner:
 
     def _update_ll(ts, start, carry, traj, key):
         """The LL's PPO update: GAE with option ends terminal, then its epochs."""
-        ppo = config.ppo
+        ppo, step = config.ppo, traj.agent
         extra = opts.ll_inputs(space, carry.options, carry.env_state.obs)
         _, _, last_value = setup.ll_model.apply(
             ts.ll_params,
@@ -181,10 +196,10 @@ def make_train(config: TrainConfig) -> Learner:
             carry.options.need_decision,
         )
         advantages, returns = gae(
-            traj.ll_reward,
-            traj.ll_value,
-            traj.option_end,
-            jnp.zeros_like(traj.option_end),
+            step.ll_reward,
+            step.ll.value,
+            step.option_end,
+            jnp.zeros_like(step.option_end),
             None,
             last_value,
             gamma=ppo.gamma,
@@ -192,11 +207,11 @@ def make_train(config: TrainConfig) -> Learner:
             timeout_terminal=True,
         )
         seqs = Sequences(
-            ll_observation(traj.obs, traj.ll_extra),
-            traj.decision,  # the LL starts afresh with every option
-            traj.ll_action,
-            traj.ll_log_prob,
-            traj.ll_value,
+            ll_observation(traj.obs, step.ll_extra),
+            step.ll.reset,  # the LL starts afresh with every option
+            step.ll.action,
+            step.ll.log_prob,
+            step.ll.value,
             advantages,
             returns,
         )
@@ -216,7 +231,7 @@ def make_train(config: TrainConfig) -> Learner:
     def _update_hl(ts, start, carry, traj, key):
         """The HL's PPO update: GAE over the options that end in this rollout (the one carried
         in from the last rollout first), then epochs over their decisions."""
-        ppo = hrl.hl
+        ppo, step = hrl.hl, traj.agent
         _, _, last_value = setup.hl_model.apply(
             ts.hl_params, carry.hl_hidden, carry.env_state.obs, carry.episode_start
         )
@@ -226,15 +241,15 @@ def make_train(config: TrainConfig) -> Learner:
             carried,
             start.options.length,
             traj.obs,
-            traj.episode_start,
-            traj.hl_action,
-            traj.hl_log_prob,
-            traj.hl_value,
-            traj.decision,
+            step.hl.reset,
+            step.hl.action,
+            step.hl.log_prob,
+            step.hl.value,
+            step.decision,
             traj.reward,
             traj.terminated,
             traj.truncated,
-            traj.hl_final_value,
+            step.hl_final_value,
         )
         trained = trained_decisions(rows.decision, jnp.logical_not(carry.options.need_decision))
         advantages, returns = option_gae(
@@ -289,29 +304,30 @@ def _env_batched(ts: HRLTrainState) -> HRLTrainState:
 def _metrics(
     space: SubgoalSpace,
     ts: HRLTrainState,
-    traj: HRLTransition,
+    traj: Transition,
     ll_sgd: dict[str, jax.Array],
     hl_sgd: dict[str, jax.Array],
     steps_per_update: int,
 ) -> Metrics:
     """The flat dict of scalars the run layer logs for one HRL4IN update."""
-    ended = traj.option_end.astype(jnp.float32)  # [T, N]
+    step = traj.agent
+    ended = step.option_end.astype(jnp.float32)  # [T, N]
     num_options = jnp.maximum(jnp.sum(ended), 1.0)
-    energy = jnp.asarray(space.energy)[traj.selector]
+    energy = jnp.asarray(space.energy)[step.selector]
     max_energy = float(np.max(space.energy))
     metrics = {
         **episode_metrics(traj.metrics),
         **sgd_summary(ll_sgd),
         **sgd_summary(hl_sgd, "hl/"),
         "energy_saving": 1.0 - jnp.mean(energy) / max_energy,
-        "option_length": jnp.sum(traj.option_length * ended) / num_options,
-        "subgoal_success": jnp.sum(traj.reached * ended) / num_options,
-        "intrinsic_return": jnp.sum(traj.ll_reward) / num_options,
+        "option_length": jnp.sum(step.option_length * ended) / num_options,
+        "subgoal_success": jnp.sum(step.reached * ended) / num_options,
+        "intrinsic_return": jnp.sum(step.ll_reward) / num_options,
         "env_steps": ts.update * steps_per_update,
         "update": ts.update,
     }
     for e, name in enumerate(space.selector_names):
-        metrics[f"selector/{name}"] = jnp.mean((traj.selector == e).astype(jnp.float32))
+        metrics[f"selector/{name}"] = jnp.mean((step.selector == e).astype(jnp.float32))
     finite = all_finite((ll_sgd, hl_sgd, ts.hl_params, ts.ll_params))
     metrics["nonfinite"] = jnp.logical_not(finite).astype(jnp.int32)
     return metrics
@@ -319,40 +335,16 @@ def _metrics(
 
 def eval_policy(config: TrainConfig, greedy: bool, full_body: int) -> EvalPolicy:
     """HRL4IN's two levels for the evaluator; `params` is `(hl_params, ll_params)`."""
-    setup = make_setup(config)
-    space = setup.space
 
-    def init(params, first):
-        n = first.reward.shape[0]
-        hidden = setup.ll_model.initial_hidden(n)
-        start = jnp.ones((n,), bool)
-        options = opts.no_options(n, space.dim)
-        return HRLCarry(None, hidden, hidden, start, options, None, None)  # env state: the loop's
-
-    def act_fn(params, carry, state, key):
-        hl_key, ll_key = jax.random.split(key)
-        a = act_hrl(setup, *params, carry.replace(env_state=state), hl_key, ll_key, greedy)
-        carry = carry.replace(
-            ll_hidden=a.ll_hidden,
-            hl_hidden=a.hl_hidden,
-            episode_start=jnp.zeros_like(carry.episode_start),
-            options=a.options,
-        )
-        info = {
-            "selector": a.options.selector,
-            "subgoal": a.options.subgoal_abs,
-            "decision": a.decision,
+    def option_info(memory: HRLMemory, acted: HRLAct):
+        options = memory.options
+        return {
+            "selector": options.selector,
+            "subgoal": options.subgoal_abs,
+            "decision": acted.ll.reset,  # an option starts: the LL restarts
         }
-        return carry, a.env_action, info
 
-    def observe(params, carry, state):
-        x_next = space.achieved(state.obs)
-        options, ended, reached = opts.advance(
-            space, carry.options, x_next, state.done, setup.option_len
-        )
-        return carry.replace(options=options), {"option_end": ended, "reached": reached}
-
-    return EvalPolicy(init=init, act=act_fn, observe=observe)
+    return agent_policy(hrl_agent(make_setup(config), greedy), option_info)
 
 
 ENTRY = LearnerEntry(

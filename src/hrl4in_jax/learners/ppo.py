@@ -19,18 +19,19 @@ from hrl4in_jax.learners.api import (
     EvalPolicy,
     Learner,
     Metrics,
+    agent_policy,
     env_batched_fields,
-    no_options,
     run_updates,
     whole_body_info,
 )
 from hrl4in_jax.learners.env_factory import check_encoder, make_env, make_network
 from hrl4in_jax.learners.metrics import all_finite, episode_metrics
 from hrl4in_jax.learners.registry import LearnerEntry
+from hrl4in_jax.rl.flat_agent import FlatMemory, flat_agent
 from hrl4in_jax.rl.gae import gae
 from hrl4in_jax.rl.learner_update import Sequences, ppo_learner_update, sgd_summary
 from hrl4in_jax.rl.ppo_update import make_optimizer
-from hrl4in_jax.rl.rollout import RolloutCarry, Transition, act, collect
+from hrl4in_jax.rl.rollout import RolloutCarry, Transition, collect
 
 
 @struct.dataclass
@@ -56,43 +57,51 @@ def make_train(config: TrainConfig) -> Learner:
     optimizer = make_optimizer(ppo.max_grad_norm)
     num_envs, num_steps, num_updates = config.num_envs, config.num_steps, config.num_updates
     bootstrap = not config.env.timeout_terminal
+    agent = flat_agent(model, bootstrap_truncation=bootstrap)
 
     def init(key: jax.Array) -> PPOTrainState:
         key, env_key, param_key = jax.random.split(key, 3)
         env_state = jax.vmap(env.reset)(jax.random.split(env_key, num_envs))
-        hidden = model.initial_hidden(num_envs)
-        reset = jnp.ones((num_envs,), bool)
-        params = model.init(param_key, hidden, env_state.obs, reset)
+        start = jnp.ones((num_envs,), bool)
+        params = model.init(param_key, model.initial_hidden(num_envs), env_state.obs, start)
+        memory = agent.init(params, env_state.obs)
         return PPOTrainState(
             params=params,
             opt_state=optimizer.init(params),
             env_state=env_state,
-            hidden=hidden,
-            reset=reset,
+            hidden=memory.hidden,
+            reset=memory.episode_start,
             key=key,
             update=jnp.int32(0),
         )
 
     def update(ts: PPOTrainState) -> tuple[PPOTrainState, Metrics]:
         key, rollout_key, sgd_key = jax.random.split(ts.key, 3)
-        carry = RolloutCarry(ts.env_state, ts.hidden, ts.reset, rollout_key)
-        carry, traj = collect(
-            env, model, ts.params, carry, num_steps, bootstrap_truncation=bootstrap
+        carry = RolloutCarry(ts.env_state, FlatMemory(ts.hidden, ts.reset), rollout_key)
+        carry, traj = collect(env, agent, ts.params, carry, num_steps)
+        memory, policy = carry.memory, traj.agent.policy
+        _, _, last_value = model.apply(
+            ts.params, memory.hidden, carry.env_state.obs, memory.episode_start
         )
-        _, _, last_value = model.apply(ts.params, carry.hidden, carry.env_state.obs, carry.reset)
         advantages, returns = gae(
             traj.reward,
-            traj.value,
+            policy.value,
             traj.terminated,
             traj.truncated,
-            traj.final_value if bootstrap else None,
+            traj.agent.final_value if bootstrap else None,
             last_value,
             gamma=ppo.gamma,
             lam=ppo.gae_lambda,
             timeout_terminal=not bootstrap,
         )
         seqs = Sequences(
-            traj.obs, traj.reset, traj.action, traj.log_prob, traj.value, advantages, returns
+            traj.obs,
+            policy.reset,
+            policy.action,
+            policy.log_prob,
+            policy.value,
+            advantages,
+            returns,
         )
         params, opt_state, sgd = ppo_learner_update(
             ppo,
@@ -110,8 +119,8 @@ def make_train(config: TrainConfig) -> Learner:
             params=params,
             opt_state=opt_state,
             env_state=carry.env_state,
-            hidden=carry.hidden,
-            reset=carry.reset,
+            hidden=memory.hidden,
+            reset=memory.episode_start,
             key=key,
             update=ts.update + 1,
         )
@@ -158,18 +167,8 @@ def train(config: TrainConfig, key: jax.Array) -> tuple[PPOTrainState, Metrics]:
 def eval_policy(config: TrainConfig, greedy: bool, full_body: int) -> EvalPolicy:
     """The trained flat policy for the evaluator; its `params` are the network parameters."""
     model = make_network(make_env(config.env).action_spec, config.network)
-
-    def init(params, first):
-        n = first.reward.shape[0]
-        return model.initial_hidden(n), jnp.ones((n,), bool)
-
-    def act_fn(params, carry, state, key):
-        hidden, reset = carry
-        hidden, _, _, action = act(model, params, hidden, state.obs, reset, key, greedy)
-        info = whole_body_info(state.reward.shape[0], full_body)
-        return (hidden, jnp.zeros_like(reset)), action, info
-
-    return EvalPolicy(init=init, act=act_fn, observe=no_options)
+    whole_body = lambda memory, acted: whole_body_info(acted.value.shape[0], full_body)
+    return agent_policy(flat_agent(model, greedy), whole_body)
 
 
 ENTRY = LearnerEntry(

@@ -30,16 +30,14 @@ class HLRecord:
     reward: jax.Array  # [N] env reward summed over the option's steps so far
 
 
-def record_step(
-    record: HLRecord,
-    decision: jax.Array,
-    decided: HLRecord,
-    reward: jax.Array,
-) -> HLRecord:
-    """The record after one env step: `decided` (a new decision's record, reward 0) where an
-    option started here, the old record elsewhere; this step's env `reward` added."""
+def record_decision(record: HLRecord, decision: jax.Array, decided: HLRecord) -> HLRecord:
+    """The record once the HL has acted: `decided` (a new decision's record, reward 0) where an
+    option starts here (`decision [N]`), the old record elsewhere."""
+    return select_envs(decision, decided, record)
 
-    record = select_envs(decision, decided, record)
+
+def record_reward(record: HLRecord, reward: jax.Array) -> HLRecord:
+    """The record after an env step: the step's env `reward [N]` added."""
     return record.replace(reward=record.reward + reward)
 
 

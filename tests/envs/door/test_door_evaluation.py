@@ -17,7 +17,8 @@ import json
 import jax, jax.numpy as jnp, numpy as np
 from hrl4in_jax.envs.door import DoorEnv, ScriptedExpert, entry, interface
 from hrl4in_jax.eval import EvalPolicy, run_episodes, summarize
-from hrl4in_jax.learners.api import no_options, whole_body_info
+from hrl4in_jax.learners.api import whole_body_info
+from hrl4in_jax.rl.agent import no_options
 
 YAWS, MAX_STEPS, STAGES = (0.3, -2.2), 400, entry.ENTRY.first_true
 env = DoorEnv(depth_resolution=None)
