@@ -30,7 +30,7 @@ import jax
 import numpy as np
 import tyro
 from matplotlib.figure import Figure
-from units import Row, UnitArgs, curves_figure, iqm_text, run_rows, write_table
+from units import Row, UnitArgs, curves_figure, iqm_text, row_curve, run_rows, write_table
 
 from hrl4in_jax import plots, save_policy, xla_flags
 from hrl4in_jax.envs.door import constants as C
@@ -247,20 +247,15 @@ HAC_PANELS = {
 def hac_diagnostics_figure(row: dict, path: Path) -> bool:
     """HAC's diagnostics over training (IQM over seeds), one panel per `HAC_PANELS` entry with
     the metrics every unit logged; False when none was."""
-    n = min(len(u["curves"]["env_steps"]) for u in row["units"])  # [n] points, all units
-    steps = np.asarray(row["units"][0]["curves"]["env_steps"][:n], np.float64)
     panels = {}
     for panel, lines in HAC_PANELS.items():
         logged = {
-            label: np.concatenate(
-                [np.asarray(u["curves"][m][:n], np.float64).reshape(n, -1) for u in row["units"]],
-                axis=1,
-            )  # [n, seeds]
+            label: row_curve(row, m)
             for label, m in lines.items()
             if all(m in u["curves"] for u in row["units"])
         }
         if logged:
-            panels[panel] = {label: (steps, v) for label, v in logged.items()}
+            panels[panel] = logged
     if panels:
         plots.curves_figure(panels, path=path)
     return bool(panels)

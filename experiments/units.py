@@ -199,11 +199,14 @@ def curves_figure(results: dict[str, dict], path: Path) -> None:
     metric that every row logs."""
     units = [u for r in results.values() for u in r["units"]]
     metrics = [m for m in CURVE_METRICS if all(m in u["curves"] for u in units)]
-    curves = {m: {} for m in metrics}
-    for name, r in results.items():
-        n = min(len(u["curves"]["env_steps"]) for u in r["units"])  # [n] points, all units
-        steps = np.asarray(r["units"][0]["curves"]["env_steps"][:n], np.float64)
-        for metric, lines in curves.items():
-            per_unit = [np.asarray(u["curves"][metric][:n], np.float64) for u in r["units"]]
-            lines[name] = (steps, np.concatenate([v.reshape(n, -1) for v in per_unit], axis=1))
+    curves = {m: {name: row_curve(r, m) for name, r in results.items()} for m in metrics}
     plots.curves_figure(curves, path=path)
+
+
+def row_curve(row: dict, metric: str) -> tuple[np.ndarray, np.ndarray]:
+    """A row's `metric` over training: env steps `[n]` and values `[n, seeds]`, its units'
+    seeds side by side over the points all of them logged."""
+    n = min(len(u["curves"]["env_steps"]) for u in row["units"])
+    steps = np.asarray(row["units"][0]["curves"]["env_steps"][:n], np.float64)
+    per_unit = [np.asarray(u["curves"][metric][:n], np.float64) for u in row["units"]]
+    return steps, np.concatenate([v.reshape(n, -1) for v in per_unit], axis=1)
