@@ -82,14 +82,14 @@ class GRUScanTest(chex.TestCase):
             np.testing.assert_allclose(g, w, rtol=1e-4, atol=1e-5)
 
 
-def _spanned_inputs(seed, steps, span):
-    """Inputs whose resets leave no run of steps longer than `span` (the first one included)."""
+def _spanned_inputs(seed, steps, reset_span):
+    """Inputs whose resets leave no run of steps longer than `reset_span` (the first included)."""
     hidden, _, _, _, kernel, bias = _inputs(seed)
     k = jax.random.split(jax.random.PRNGKey(seed + 100), 4)
     gx = jax.random.normal(k[0], (steps, B, 3 * G))
-    run = jax.random.randint(k[1], (steps, B), 1, span + 1)  # the length of each new run
+    run = jax.random.randint(k[1], (steps, B), 1, reset_span + 1)  # the length of each new run
     reset = np.zeros((steps, B), bool)
-    for b in range(B):  # runs of random lengths 1 … span, the first from step 0
+    for b in range(B):  # runs of random lengths 1 … reset_span, the first from step 0
         t = int(run[0, b])
         while t < steps:
             reset[t, b] = True
@@ -101,18 +101,18 @@ def _spanned_inputs(seed, steps, span):
 class ChunkedGRUScanTest(chex.TestCase):
     @chex.variants(with_jit=True, without_jit=True)
     @parameterized.parameters((3, 40), (4, 32))  # 40: chunks of 12 and a 4; 32: two of 16
-    def test_chunked_replay_matches_one_scan(self, span, steps):
-        args = _spanned_inputs(span, steps, span)
+    def test_chunked_replay_matches_one_scan(self, reset_span, steps):
+        args = _spanned_inputs(reset_span, steps, reset_span)
         k1, k2 = jax.random.split(jax.random.PRNGKey(2))
         weights = (jax.random.normal(k1, (steps, B, G)), jax.random.normal(k2, (B, G)))
         argnums = (0, 1, 4, 5)
-        chunked = _loss(lambda *a: gru_scan(*a, 1, span), weights)
+        chunked = _loss(lambda *a: gru_scan(*a, 1, reset_span), weights)
         got = self.variant(jax.value_and_grad(chunked, argnums))(*args)
         want = jax.jit(jax.value_and_grad(_loss(_reference, weights), argnums))(*args)
         _assert_same_value_and_grads(got, want)
 
     def test_the_chunks_really_run_side_by_side(self):
-        """Without the resets `span` promises, lead-ins start from zeros: the numbers differ."""
+        """Without the resets `reset_span` promises, lead-ins start from zeros: numbers differ."""
         hidden, gx, reset, keep, kernel, bias = _spanned_inputs(0, 40, 3)
         no_reset = jnp.zeros_like(reset)
         chunked = gru_scan(hidden, gx, no_reset, keep, kernel, bias, 1, 3)[1]
@@ -178,6 +178,6 @@ class PrefixGRUScanTest(chex.TestCase):
         _, out = jax.jit(jax.vmap(lambda *a: gru_scan(*a[:6], steps=a[6])))(*args, steps)
         assert np.all(np.asarray(out[0, 2:]) == 0.0) and np.any(np.asarray(out[1, 5]) != 0.0)
 
-    def test_steps_and_span_together_are_an_error(self):
-        with self.assertRaisesRegex(ValueError, "at most one of steps and span"):
+    def test_steps_and_reset_span_together_are_an_error(self):
+        with self.assertRaisesRegex(ValueError, "at most one of steps and reset_span"):
             gru_scan(*_inputs(0), 1, 3, jnp.int32(2))

@@ -34,7 +34,8 @@ class GRU(nn.Module):
     scan, so only `h @ U` is sequential (and its backward pass is hand-written, see `gru_scan`).
     Where `keep` is false the step's output is computed but the carried state stays as it was
     (the HL, whose state moves only at decisions). `reset_span`: no run of steps without a
-    reset is longer (the LL, reset at every option start), so long replays run in chunks.
+    reset is longer (the LL, reset at every option start: its option length), so long replays
+    run in chunks.
     `steps` (an int array): only the first so many steps run (later outputs are zeros).
     `__call__(hidden [B, G], x [T, B, D], reset [T, B], keep [T, B] | None, steps)
     -> (hidden [B, G], outputs [T, B, G])`; `unroll` steps run per iteration of the time scan.
@@ -121,8 +122,8 @@ class ActorCritic(nn.Module):
     and the heads then run on all T·B entries at once. `head` is any module mapping the GRU
     output to a distribution (see `heads`). An optional `keep` (shaped like `reset`) leaves the
     returned/carried state unchanged where false (see `GRU`); `reset_span`, a promise that
-    `reset` comes at least every so many steps, lets long replays run in chunks, and `steps`
-    stops a replay early (see `GRU`).
+    `reset` comes at least every so many steps (the LL's option length), lets long replays run
+    in chunks, and `steps` stops a replay early (see `GRU`).
     """
 
     head: nn.Module

@@ -6,12 +6,13 @@ carries only the hidden state's cotangent and emits each step's gate cotangents,
 kernel and bias gradients after the scan as one `[G, T·B] @ [T·B, 3G]` matmul — the same
 numbers to float rounding, one matmul per step fewer on the sequential path.
 
-Chunks (`span`). When the state is known to be zeroed at least every `span` steps (the HRL4IN
-low level, reset at every option start), no step depends on more than the `span − 1` before
-it. A long sequence is then replayed as `⌈T/L⌉` chunks of `L = 4·span` steps side by side, each
-led in by the `span − 1` steps before it (and, backwards, by the `span − 1` after it):
-`L + span − 1` sequential steps of a `⌈T/L⌉`-times wider product instead of `T`, the same
-numbers to float rounding, since every lead-in passes a reset before it reaches its chunk.
+Chunks (`reset_span`). When the state is known to be zeroed at least every S = `reset_span`
+steps, no step depends on more than the S − 1 before it. (The HRL4IN low level resets at every
+option start, so for it S is the option length, `hrl.option_len`.) A long sequence is then
+replayed as `⌈T/L⌉` chunks of `L = 4·S` steps side by side, each led in by the S − 1 steps
+before it (and, backwards, by the S − 1 after it): `L + S − 1` sequential steps of a
+`⌈T/L⌉`-times wider product instead of `T`, the same numbers to float rounding, since every
+lead-in passes a reset before it reaches its chunk.
 
 Prefix (`steps`). When only the first `steps` steps matter (the HRL4IN high level's decisions,
 packed to the front), a while loop stops there instead of running all `T`.
@@ -25,7 +26,7 @@ import jax
 import jax.numpy as jnp
 from jax.custom_batching import custom_vmap
 
-CHUNK_SPANS = 4  # chunk length in spans: lead-ins cost at most a quarter more work
+CHUNK_SPANS = 4  # chunk length in reset spans: lead-ins cost at most a quarter more work
 
 
 def _cell(hp: jax.Array, gx_t: jax.Array, kernel: jax.Array, bias: jax.Array):
@@ -76,11 +77,11 @@ def _reverse_scan(ct_last, saved, ct_out, reset, keep, kernel, unroll):
 # --- chunks ---
 
 
-def _chunk_length(steps: int, span: int | None) -> int | None:
+def _chunk_length(steps: int, reset_span: int | None) -> int | None:
     """The chunk length for a `steps`-long replay, or None where one scan is as short."""
-    if span is None or steps < 2 * CHUNK_SPANS * span:
+    if reset_span is None or steps < 2 * CHUNK_SPANS * reset_span:
         return None
-    return CHUNK_SPANS * span
+    return CHUNK_SPANS * reset_span
 
 
 def _num_chunks(steps: int, length: int) -> int:
@@ -190,50 +191,50 @@ def _reverse_prefix(ct_last, saved, ct_out, reset, keep, kernel, steps):
 # --- the scan ---
 
 
-def _forward_any(hidden, gx, reset, keep, kernel, bias, steps, unroll, span, with_gates):
+def _forward_any(hidden, gx, reset, keep, kernel, bias, steps, unroll, reset_span, with_gates):
     """The forward pass on the schedule the arguments allow."""
-    if steps is not None and span is not None:
-        raise ValueError("gru_scan: expected at most one of steps and span, got both")
+    if steps is not None and reset_span is not None:
+        raise ValueError("gru_scan: expected at most one of steps and reset_span, got both")
     if steps is not None:
         return _scan_prefix(hidden, gx, reset, keep, kernel, bias, with_gates, steps)
-    length = _chunk_length(gx.shape[0], span)
+    length = _chunk_length(gx.shape[0], reset_span)
     if length is not None:
-        args = (unroll, with_gates, length, span - 1)
+        args = (unroll, with_gates, length, reset_span - 1)
         return _scan_chunked(hidden, gx, reset, keep, kernel, bias, *args)
     return _scan(hidden, gx, reset, keep, kernel, bias, unroll, with_gates)
 
 
 @functools.partial(jax.custom_vjp, nondiff_argnums=(6, 7))
-def gru_scan(hidden, gx, reset, keep, kernel, bias, unroll=1, span=None, steps=None):
+def gru_scan(hidden, gx, reset, keep, kernel, bias, unroll=1, reset_span=None, steps=None):
     """`(hidden [B, G], gx [T, B, 3G], reset [T, B], keep [T, B], kernel [G, 3G], bias [3G])
     -> (hidden [B, G], outputs [T, B, G])`.
 
     `gx` is the input projection of every step (r, z, n blocks); the state is zeroed where
     `reset` before the step and kept unchanged where `keep` is false (the output is computed
-    either way). Same equations as `torch.nn.GRU`. `span`: a promise that no run of steps
+    either way). Same equations as `torch.nn.GRU`. `reset_span`: a promise that no run of steps
     without a reset is longer (the first run, from step 0, included), so long sequences run in
     chunks (module docstring); a broken promise gives wrong numbers, so pass it only where the
     data guarantee it. `steps` (an int array): only the first `steps` steps run; later ones
     leave the state unchanged and output zeros.
     """
-    return _forward_any(hidden, gx, reset, keep, kernel, bias, steps, unroll, span, False)
+    return _forward_any(hidden, gx, reset, keep, kernel, bias, steps, unroll, reset_span, False)
 
 
-def _forward(hidden, gx, reset, keep, kernel, bias, unroll, span, steps):
-    schedule = (steps, unroll, span, True)
+def _forward(hidden, gx, reset, keep, kernel, bias, unroll, reset_span, steps):
+    schedule = (steps, unroll, reset_span, True)
     last, (out, *saved) = _forward_any(hidden, gx, reset, keep, kernel, bias, *schedule)
     return (last, out), (saved, reset, keep, kernel, steps)
 
 
-def _backward(unroll, span, residuals, cotangents):
+def _backward(unroll, reset_span, residuals, cotangents):
     saved, reset, keep, kernel, steps = residuals  # saved: hp, r, z, n, hn, each [T, B, G]
     ct_last, ct_out = cotangents
-    length = _chunk_length(reset.shape[0], span)
+    length = _chunk_length(reset.shape[0], reset_span)
     inputs = (ct_last, saved, ct_out, reset, keep, kernel)
     if steps is not None:
         d_hidden, d_gh, d_n = _reverse_prefix(*inputs, steps)
     elif length is not None:
-        d_hidden, d_gh, d_n = _reverse_chunked(*inputs, unroll, length, span - 1)
+        d_hidden, d_gh, d_n = _reverse_chunked(*inputs, unroll, length, reset_span - 1)
     else:
         d_hidden, d_gh, d_n = _reverse_scan(*inputs, unroll)
     g = d_n.shape[-1]

@@ -2,7 +2,7 @@
 
 An option starts where `need_decision` is set (episode start, or the previous option ended): the
 HL's relative subgoal g and selector e become the absolute target x* = x + g ⊙ m_sg(e) and the
-masks. It ends when the subgoal is reached, after `max_len` LL steps, or at an episode end.
+masks. It ends when the subgoal is reached, after `option_len` LL steps, or at an episode end.
 Everything changes with `jnp.where`; nothing branches on traced values.
 """
 
@@ -57,7 +57,7 @@ def start(
 
 
 def advance(
-    space: SubgoalSpace, opt: Options, x_next: jax.Array, episode_done: jax.Array, max_len: int
+    space: SubgoalSpace, opt: Options, x_next: jax.Array, episode_done: jax.Array, option_len: int
 ) -> tuple[Options, jax.Array, jax.Array]:
     """After one LL step to `x_next`: returns (options, option ended, subgoal reached) per env.
 
@@ -66,7 +66,7 @@ def advance(
     _, subgoal_mask = masks(space, opt.selector)
     length = opt.length + 1
     reached = space.reached(opt.subgoal_abs, x_next, subgoal_mask)
-    ended = reached | (length >= max_len) | episode_done
+    ended = reached | (length >= option_len) | episode_done
     return opt.replace(length=length, need_decision=ended), ended, reached
 
 
