@@ -70,7 +70,7 @@ def _assert_trees_equal(a, b):
 def test_train_state_holds_raw_key_and_int32_counter(start):
     assert start.key.dtype == jnp.uint32 and start.key.shape == (2,)
     assert start.update.dtype == jnp.int32 and int(start.update) == 0
-    assert start.hidden.shape == (4, 16) and bool(start.reset.all())
+    assert start.hidden.shape == (4, 16) and bool(start.episode_start.all())
 
 
 def test_metrics_are_the_documented_finite_scalars(chunked):

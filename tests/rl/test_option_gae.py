@@ -100,7 +100,7 @@ def _ours(d, rollouts, T, smdp, timeout_terminal):
     record = HLRecord(
         obs={"id": jnp.zeros(N, jnp.int32)},
         hidden=jnp.zeros((N, 1)),
-        episode_start=jnp.ones(N, bool),
+        reset=jnp.ones(N, bool),
         action=jnp.zeros(N),
         log_prob=jnp.zeros(N),
         value=jnp.zeros(N),
@@ -156,7 +156,7 @@ def _ours(d, rollouts, T, smdp, timeout_terminal):
             decided = HLRecord(
                 obs={"id": jnp.full(N, t, jnp.int32)},
                 hidden=jnp.zeros((N, 1)),
-                episode_start=jnp.asarray(d["ep_start"][t]),
+                reset=jnp.asarray(d["ep_start"][t]),
                 action=f32(d["logp"][t]),
                 log_prob=f32(d["logp"][t]),
                 value=f32(d["val"][t]),

@@ -36,7 +36,7 @@ def test_the_env_batch_is_split_and_everything_else_replicated():
     chunks = SeedChunks(ppo.make_train(CONFIG), make_placement(1, "envs"))
     shardings = chunks.shardings(seed_keys(0, 2))
     split = PartitionSpec(None, AXIS)
-    batched = _specs((shardings.env_state, shardings.hidden, shardings.reset))
+    batched = _specs((shardings.env_state, shardings.hidden, shardings.episode_start))
     assert len(batched) > 2 and all(s == split for s in batched)
     others = _specs((shardings.params, shardings.opt_state, shardings.key, shardings.update))
     assert others and all(s == PartitionSpec() for s in others)

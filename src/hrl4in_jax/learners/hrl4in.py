@@ -42,7 +42,7 @@ class HRLCarry:
     env_state: State  # batched over envs
     ll_hidden: jax.Array  # [N, G]
     hl_hidden: jax.Array  # [N, G], the HL's state after its last decision
-    episode_start: jax.Array  # [N] bool, the current observation starts an episode
+    episode_start: jax.Array  # [N] bool, the next observation starts an episode
     options: opts.Options
     hl_record: HLRecord  # the running option's HL decision
     key: jax.Array

@@ -42,7 +42,7 @@ class PPOTrainState:
     opt_state: Any
     env_state: State  # batched over num_envs
     hidden: jax.Array  # [N, G] GRU state at the start of the next rollout
-    reset: jax.Array  # [N] bool, the next observation starts an episode
+    episode_start: jax.Array  # [N] bool, the next observation starts an episode
     key: jax.Array  # raw uint32 PRNG key
     update: jax.Array  # int32, updates done so far
 
@@ -70,14 +70,14 @@ def make_train(config: TrainConfig) -> Learner:
             opt_state=optimizer.init(params),
             env_state=env_state,
             hidden=memory.hidden,
-            reset=memory.episode_start,
+            episode_start=memory.episode_start,
             key=key,
             update=jnp.int32(0),
         )
 
     def update(ts: PPOTrainState) -> tuple[PPOTrainState, Metrics]:
         key, rollout_key, sgd_key = jax.random.split(ts.key, 3)
-        carry = RolloutCarry(ts.env_state, FlatMemory(ts.hidden, ts.reset), rollout_key)
+        carry = RolloutCarry(ts.env_state, FlatMemory(ts.hidden, ts.episode_start), rollout_key)
         carry, traj = collect(env, agent, ts.params, carry, num_steps)
         memory, policy = carry.memory, traj.agent.policy
         _, _, last_value = model.apply(
@@ -120,7 +120,7 @@ def make_train(config: TrainConfig) -> Learner:
             opt_state=opt_state,
             env_state=carry.env_state,
             hidden=memory.hidden,
-            reset=memory.episode_start,
+            episode_start=memory.episode_start,
             key=key,
             update=ts.update + 1,
         )
@@ -130,7 +130,7 @@ def make_train(config: TrainConfig) -> Learner:
 
 
 def _env_batched(ts: PPOTrainState) -> PPOTrainState:
-    """The env states, recurrent states and reset flags carry the env batch."""
+    """The env states, recurrent states and episode-start flags carry the env batch."""
     fields = PPOTrainState(False, False, True, True, True, False, False)
     return env_batched_fields(ts, fields)
 

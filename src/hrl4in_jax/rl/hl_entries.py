@@ -23,7 +23,7 @@ class HLRecord:
 
     obs: dict[str, jax.Array]  # the observation the HL decided on
     hidden: jax.Array  # [N, G] the HL's recurrent state before that decision
-    episode_start: jax.Array  # [N] the decision reset the HL's state (an episode start)
+    reset: jax.Array  # [N] the HL's recurrent state was zeroed before that decision
     action: Any
     log_prob: jax.Array
     value: jax.Array
@@ -80,7 +80,7 @@ def hl_rows(
     false = jnp.zeros_like(carried)
     return HLRows(
         obs=jax.tree.map(prepend, record.obs, obs),
-        reset=prepend(record.episode_start, reset),
+        reset=prepend(record.reset, reset),
         action=jax.tree.map(prepend, record.action, action),
         log_prob=prepend(record.log_prob, log_prob),
         value=prepend(record.value, value),
