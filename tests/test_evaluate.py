@@ -31,7 +31,7 @@ from hrl4in_jax.eval import (
     wilson_interval,
 )
 from hrl4in_jax.eval.batch import evaluate_run
-from hrl4in_jax.learners.hrl4in import make_train
+from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.run.checkpoints import Checkpoints
 from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder
@@ -190,7 +190,7 @@ CONFIG = TrainConfig(
 def run_dir(tmp_path_factory):
     folder = RunFolder(tmp_path_factory.mktemp("runs") / "hrl").create()
     folder.write_config("toy-hrl4in", CONFIG, RunConfig())
-    chunks = SeedChunks(make_train(CONFIG))
+    chunks = SeedChunks(hrl4in.learner(CONFIG))
     checkpoints = Checkpoints(folder.checkpoints_path, keep=2)
     checkpoints.save(1, chunks.init(seed_keys(CONFIG.seed, CONFIG.num_seeds)), 0.0, 0.0)
     checkpoints.wait()

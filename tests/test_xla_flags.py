@@ -18,7 +18,7 @@ from hrl4in_jax.presets import PRESETS
 from hrl4in_jax.learners import ppo
 from hrl4in_jax.run.runner import SeedChunks, seed_keys
 cfg = dataclasses.replace(PRESETS["toy-ppo"].config, num_envs=8, num_seeds=4)
-jax.block_until_ready(SeedChunks(ppo.make_train(cfg)).init(seed_keys(0, 4)))
+jax.block_until_ready(SeedChunks(ppo.learner(cfg)).init(seed_keys(0, 4)))
 print("finished")
 """
 

@@ -72,7 +72,7 @@ def test_a_depth_image_too_small_for_the_convs_is_one_line():
         TINY, env=EnvConfig(name="door", door=DoorConfig(depth_resolution=6))
     )
     with pytest.raises(ValueError, match=r"network.conv_kernels: the 6×6 observation 'depth'"):
-        hrl4in.make_train(config)
+        hrl4in.learner(config)
 
 
 _PPO_UPDATE = """

@@ -9,8 +9,9 @@ import pytest
 from hrl4in_jax.config import EnvConfig, HACConfig, PPOConfig, TrainConfig
 from hrl4in_jax.envs.point.config import PointConfig
 from hrl4in_jax.eval.batch import evaluate_learned
+from hrl4in_jax.learners import hac
 from hrl4in_jax.learners.api import run_updates
-from hrl4in_jax.learners.hac import ENTRY, grad_steps_per_update, make_train, ring_capacities
+from hrl4in_jax.learners.hac import ENTRY, grad_steps_per_update, ring_capacities
 from hrl4in_jax.learners.registry import entry
 from hrl4in_jax.presets import PRESETS
 
@@ -27,7 +28,7 @@ SMALL = TrainConfig(
 
 @pytest.fixture(scope="module")
 def learner():
-    return make_train(SMALL)
+    return hac.learner(SMALL)
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +70,7 @@ def test_sizes_follow_the_config():
 )
 def test_bad_fields_are_one_line_errors(change, message):
     with pytest.raises(ValueError, match=message) as error:
-        make_train(dataclasses.replace(SMALL, **change))
+        hac.learner(dataclasses.replace(SMALL, **change))
     assert "\n" not in str(error.value)
 
 
@@ -102,7 +103,7 @@ def test_metrics_are_finite_and_the_values_stay_in_their_bounds(two_updates):
 @pytest.mark.slow
 def test_point_hac_preset_solves_the_point_env_for_several_seeds():
     config = dataclasses.replace(PRESETS["point-hac"].config, num_seeds=3)
-    learner = make_train(config)
+    learner = hac.learner(config)
     keys = jax.random.split(jax.random.PRNGKey(0), config.num_seeds)
     states = jax.jit(jax.vmap(learner.init))(keys)
     states, metrics = jax.jit(jax.vmap(lambda s: run_updates(learner, s, config.num_updates)))(

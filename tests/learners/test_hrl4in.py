@@ -38,7 +38,7 @@ TOY_HRL = SMALL.hrl.with_defaults(SUBGOAL_SPACE.defaults)  # option_len and stds
 @pytest.fixture(scope="module")
 def run():
     """Three updates of a tiny config (HL frozen for the first two, subgoal std scheduled)."""
-    learner = hrl4in.make_train(SMALL)
+    learner = hrl4in.learner(SMALL)
     ts0 = jax.jit(learner.init)(jax.random.PRNGKey(3))
     states, metrics = [], []
     step = jax.jit(learner.update)
@@ -91,7 +91,7 @@ def test_carried_options_replay_exactly_from_their_recorded_decision():
     config = dataclasses.replace(
         SMALL, hrl=dataclasses.replace(SMALL.hrl, hl_freeze_updates=3, subgoal_std_final=1.0)
     )
-    learner = hrl4in.make_train(config)
+    learner = hrl4in.learner(config)
     ts = jax.jit(learner.init)(jax.random.PRNGKey(4))
     _, m = jax.jit(lambda s: run_updates(learner, s, 3))(ts)
     assert np.all(np.asarray(m["hl/carried_options"])[1:] > 0)
@@ -168,7 +168,7 @@ def test_subgoal_std_schedule_reaches_its_final_scale_and_gets_no_gradient(run):
     subgoal_std = np.asarray(dist.parts[0].std)  # [N, 4]
     np.testing.assert_allclose(subgoal_std, np.broadcast_to(unscaled * 0.25, subgoal_std.shape))
     constant = dataclasses.replace(SMALL, hrl=dataclasses.replace(SMALL.hrl, subgoal_std_final=1.0))
-    default = jax.eval_shape(hrl4in.make_train(constant).init, jax.random.PRNGKey(0))
+    default = jax.eval_shape(hrl4in.learner(constant).init, jax.random.PRNGKey(0))
     assert SCHEDULE not in default.hl_params  # the authors' constant std: no extra state
 
 
@@ -184,7 +184,7 @@ def test_bad_subgoal_std_final_is_a_clear_error():
 def test_bad_subgoal_std_length_is_a_clear_error():
     hrl = dataclasses.replace(SMALL.hrl, subgoal_init_std=(0.1,) * 3, subgoal_min_std=(0.1,) * 3)
     with pytest.raises(ValueError, match="hrl.subgoal_init_std: expected 4 values"):
-        hrl4in.make_train(dataclasses.replace(SMALL, hrl=hrl))
+        hrl4in.learner(dataclasses.replace(SMALL, hrl=hrl))
 
 
 def test_config_validation_names_hrl_fields():
@@ -220,7 +220,7 @@ cfg = TrainConfig(
     num_steps=16,
     total_env_steps=64 * 16 * 250,
 )
-learner = hrl4in.make_train(cfg)
+learner = hrl4in.learner(cfg)
 run = jax.jit(jax.vmap(lambda k: run_updates(learner, learner.init(k), cfg.num_updates)[1]))
 success = run(jax.vmap(jax.random.PRNGKey)(jnp.arange(4)))["success"]  # [seeds, updates]
 print(json.dumps(np.asarray(success).tolist()))

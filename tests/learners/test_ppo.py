@@ -7,8 +7,9 @@ import pytest
 
 from hrl4in_jax.config import EnvConfig, NetworkConfig, PPOConfig, TrainConfig
 from hrl4in_jax.envs.toy.config import ToyConfig
+from hrl4in_jax.learners import ppo
 from hrl4in_jax.learners.api import run_updates
-from hrl4in_jax.learners.ppo import make_train, train
+from hrl4in_jax.learners.ppo import train
 
 NUM_UPDATES = 4
 SMALL = TrainConfig(
@@ -39,7 +40,7 @@ METRICS = (
 
 @pytest.fixture(scope="module")
 def learner():
-    return make_train(SMALL)
+    return ppo.learner(SMALL)
 
 
 @pytest.fixture(scope="module")
@@ -124,7 +125,7 @@ def test_nonfinite_params_raise_the_flag(chunk, start):
 def test_invalid_config_fails_before_compiling():
     bad = TrainConfig(env=EnvConfig(toy=ToyConfig(start_radius=-1)))
     with pytest.raises(ValueError, match="env.toy.start_radius: expected a non-negative integer"):
-        make_train(bad)
+        ppo.learner(bad)
 
 
 @pytest.mark.slow

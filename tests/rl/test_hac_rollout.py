@@ -7,7 +7,7 @@ import pytest
 
 from hrl4in_jax.config import EnvConfig, HACConfig, PPOConfig, TrainConfig
 from hrl4in_jax.envs.point.config import PointConfig
-from hrl4in_jax.learners.hac import make_train
+from hrl4in_jax.learners import hac
 from hrl4in_jax.rl.hac_rollout import collect
 
 H0, H1, STEPS, ENVS = 3, 2, 40, 3
@@ -34,7 +34,7 @@ CONFIG = TrainConfig(
 def rollout():
     from hrl4in_jax.learners.hac import make_setup
 
-    learner, setup = make_train(CONFIG), make_setup(CONFIG)
+    learner, setup = hac.learner(CONFIG), make_setup(CONFIG)
     ts = learner.init(jax.random.key(0))
     carry, (env_metrics, records) = jax.jit(lambda c: collect(setup, ts.params, c, STEPS))(ts.carry)
     return jax.device_get((carry, env_metrics, records))
@@ -153,7 +153,7 @@ def test_an_episode_ended_without_the_goal_floors_its_last_rows_at_both_levels()
     from hrl4in_jax.rl.hac_rollout import init_carry
 
     setup = make_setup(CONFIG)._replace(env=EpisodeStats(AutoReset(CliffPointEnv())))
-    ts = make_train(CONFIG).init(jax.random.key(1))
+    ts = hac.learner(CONFIG).init(jax.random.key(1))
     env_state = jax.vmap(setup.env.reset)(jax.random.split(jax.random.key(2), ENVS))
     start = init_carry(setup, env_state, jax.random.key(3), *ring_capacities(CONFIG))
     carry, (env_metrics, _) = jax.jit(lambda c: collect(setup, ts.params, c, STEPS))(start)

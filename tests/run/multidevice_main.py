@@ -69,8 +69,8 @@ def largest_difference(a, b) -> float:
     return max(float(np.nanmax(np.abs(x - y))) for x, y in floats)
 
 
-def compare(make_train, config, layouts):
-    learner = make_train(config)
+def compare(make_learner, config, layouts):
+    learner = make_learner(config)
     ref_states, ref_metrics, _ = trained(learner, config, 1, "envs")
     out = {}
     for devices, layout in layouts:
@@ -87,7 +87,7 @@ def resume_matches(root: Path) -> bool:
     """4 updates in one go ≡ 2, checkpoint, restore on the 4-device mesh, 2 more (bit for bit);
     the checkpoint also restores onto one device."""
     config = PPO_CONFIG.__class__(**{**PPO_CONFIG.__dict__, "total_env_steps": 16 * 8 * 4})
-    learner = ppo.make_train(config)
+    learner = ppo.learner(config)
     chunks = runner.SeedChunks(learner, make_placement(4, "envs"))
     whole, split = RunFolder(root / "whole").create(), RunFolder(root / "split").create()
     runner.train(chunks, config, QUIET, whole, "test")
@@ -123,8 +123,8 @@ def main() -> None:
         root = Path(tmp)
         code, message = cli_error(root)
         report = {
-            "ppo": compare(ppo.make_train, PPO_CONFIG, [(4, "envs"), (2, "seeds")]),
-            "hrl4in": compare(hrl4in.make_train, HRL_CONFIG, [(4, "envs")]),
+            "ppo": compare(ppo.learner, PPO_CONFIG, [(4, "envs"), (2, "seeds")]),
+            "hrl4in": compare(hrl4in.learner, HRL_CONFIG, [(4, "envs")]),
             "resume_matches": resume_matches(root),
             "cli_code": code,
             "cli_message": message,

@@ -33,7 +33,7 @@ def _specs(tree):
 
 
 def test_the_env_batch_is_split_and_everything_else_replicated():
-    chunks = SeedChunks(ppo.make_train(CONFIG), make_placement(1, "envs"))
+    chunks = SeedChunks(ppo.learner(CONFIG), make_placement(1, "envs"))
     shardings = chunks.shardings(seed_keys(0, 2))
     split = PartitionSpec(None, AXIS)
     batched = _specs((shardings.env_state, shardings.hidden, shardings.episode_start))
@@ -43,7 +43,7 @@ def test_the_env_batch_is_split_and_everything_else_replicated():
 
 
 def test_the_seeds_layout_splits_every_leaf_by_seed():
-    chunks = SeedChunks(ppo.make_train(CONFIG), make_placement(1, "seeds"))
+    chunks = SeedChunks(ppo.learner(CONFIG), make_placement(1, "seeds"))
     specs = _specs(chunks.shardings(seed_keys(0, 2)))
     assert specs and all(s == PartitionSpec(AXIS) for s in specs)
 

@@ -1,1 +1,2 @@
-"""Learners: `make_train(config)` for flat PPO and HRL4IN."""
+"""Learners: flat PPO (`ppo`), HRL4IN (`hrl4in`) and HAC (`hac`), each module's
+`learner(config) -> Learner` found by algo name through `registry`."""

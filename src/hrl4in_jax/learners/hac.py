@@ -113,7 +113,7 @@ def grad_steps_per_update(config: TrainConfig) -> int:
     return max(1, round(config.hac.grad_steps_per_1k_steps * config.steps_per_update / 1000))
 
 
-def make_train(config: TrainConfig) -> Learner:
+def learner(config: TrainConfig) -> Learner:
     """The HAC learner for `config` (validated first; raises ValueError on bad fields)."""
     config.validate()
     hac = config.hac
@@ -247,7 +247,7 @@ def eval_policy(config: TrainConfig, greedy: bool, full_body: int) -> EvalPolicy
 
 
 ENTRY = LearnerEntry(
-    make_train=make_train,
+    learner=learner,
     eval_policy=eval_policy,
     policy_params=lambda ts: (ts.params[0]["actor"], ts.params[1]["actor"]),
 )

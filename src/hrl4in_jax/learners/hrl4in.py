@@ -121,7 +121,7 @@ def make_setup(config: TrainConfig) -> HRLSetup:
     )
 
 
-def make_train(config: TrainConfig) -> Learner:
+def learner(config: TrainConfig) -> Learner:
     """The HRL4IN learner for `config` (validated first; raises ValueError on bad fields)."""
     config.validate()
     hrl = config.hrl
@@ -348,7 +348,7 @@ def eval_policy(config: TrainConfig, greedy: bool, full_body: int) -> EvalPolicy
 
 
 ENTRY = LearnerEntry(
-    make_train=make_train,
+    learner=learner,
     eval_policy=eval_policy,
     policy_params=lambda ts: (ts.hl_params, ts.ll_params),
 )

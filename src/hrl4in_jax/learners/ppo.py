@@ -1,6 +1,6 @@
 """Flat recurrent PPO: one update = rollout scan → GAE → epochs × minibatches, all on device.
 
-`make_train(config)` gives the run layer a `Learner(init, update)` of one seed; everything an
+`learner(config)` gives the run layer a `Learner(init, update)` of one seed; everything an
 update needs to continue exactly lives in `PPOTrainState`. `train(config, key)` runs a whole
 training as one jitted program (for tests and quick experiments).
 """
@@ -47,7 +47,7 @@ class PPOTrainState:
     update: jax.Array  # int32, updates done so far
 
 
-def make_train(config: TrainConfig) -> Learner:
+def learner(config: TrainConfig) -> Learner:
     """The flat PPO learner for `config` (validated first; raises ValueError on bad fields)."""
     config.validate()
     ppo = config.ppo
@@ -155,11 +155,11 @@ def _update_metrics(
 
 def train(config: TrainConfig, key: jax.Array) -> tuple[PPOTrainState, Metrics]:
     """The whole run of one seed as one jitted program; metrics leaves are `[num_updates]`."""
-    learner = make_train(config)
+    flat = learner(config)
 
     @jax.jit
     def run(k):
-        return run_updates(learner, learner.init(k), config.num_updates)
+        return run_updates(flat, flat.init(k), config.num_updates)
 
     return run(key)
 
@@ -171,6 +171,4 @@ def eval_policy(config: TrainConfig, greedy: bool, full_body: int) -> EvalPolicy
     return agent_policy(flat_agent(model, greedy), whole_body)
 
 
-ENTRY = LearnerEntry(
-    make_train=make_train, eval_policy=eval_policy, policy_params=lambda ts: ts.params
-)
+ENTRY = LearnerEntry(learner=learner, eval_policy=eval_policy, policy_params=lambda ts: ts.params)

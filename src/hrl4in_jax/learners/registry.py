@@ -1,4 +1,4 @@
-"""The learner registry: every algo by name, with its trainer, evaluation policy and params.
+"""The learner registry: every algo by name, with its learner, evaluation policy and params.
 
 The CLIs, the run loader and the evaluator reach learners only through `entry(algo)`, so a new
 learner is one module defining `ENTRY` plus one line in `_MODULES`. Modules are imported on use.
@@ -17,11 +17,11 @@ from hrl4in_jax.learners.api import EvalPolicy, Learner
 
 @dataclasses.dataclass(frozen=True)
 class LearnerEntry:
-    """`make_train(config) -> Learner`; `eval_policy(config, greedy, full_body) -> EvalPolicy`
+    """`learner(config) -> Learner`; `eval_policy(config, greedy, full_body) -> EvalPolicy`
     (the trained policy, sampling or with `greedy` taking modes; `full_body` is the selector a
     policy without one reports); `policy_params(train_state)` the params `eval_policy` takes."""
 
-    make_train: Callable[[TrainConfig], Learner]
+    learner: Callable[[TrainConfig], Learner]
     eval_policy: Callable[[TrainConfig, bool, int], EvalPolicy]
     policy_params: Callable[[Any], Any]
 
@@ -42,4 +42,4 @@ def entry(algo: str) -> LearnerEntry:
 
 def make_learner(config: TrainConfig) -> Learner:
     """The learner that `config.algo` names, built for `config`."""
-    return entry(config.algo).make_train(config)
+    return entry(config.algo).learner(config)

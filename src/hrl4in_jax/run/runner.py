@@ -66,7 +66,7 @@ def train(
 ) -> dict[str, Any]:
     """Trains (or, with `resume`, continues from the latest checkpoint) and returns the summary.
 
-    `chunks` is the learner of `config` vmapped over seeds (`SeedChunks(make_train(config))`);
+    `chunks` is the learner of `config` vmapped over seeds (`SeedChunks(make_learner(config))`);
     its compiled chunks are reused by later calls with the same shapes.
 
     A resumed run without a committed checkpoint (it died in its first chunks) starts at
