@@ -141,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
         folder, resume = prepare(preset, train, run)
         params_of = entry(train.algo).policy_params
         chunks = runner.SeedChunks(learner, placement, params_of=params_of)
-        summary = runner.train(chunks, train, run, folder, preset, resume)
+        summary = runner.run_chunked(chunks, train, run, folder, preset, resume)
     except (ValueError, CheckpointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -9,7 +9,6 @@ from hrl4in_jax.config import EnvConfig, NetworkConfig, PPOConfig, TrainConfig
 from hrl4in_jax.envs.toy.config import ToyConfig
 from hrl4in_jax.learners import ppo
 from hrl4in_jax.learners.api import run_updates
-from hrl4in_jax.learners.ppo import train
 
 NUM_UPDATES = 4
 SMALL = TrainConfig(
@@ -140,7 +139,7 @@ def test_flat_ppo_solves_the_nearby_start_toy_task():
         num_steps=16,
         total_env_steps=64 * 16 * 120,
     )
-    _, metrics = train(config, jax.random.PRNGKey(0))
+    _, metrics = ppo.run_jitted(config, jax.random.PRNGKey(0))
     success = np.asarray(metrics["success"])
     assert success[:5].mean() < 0.4
     assert success[-10:].mean() >= 0.9, success[::10]

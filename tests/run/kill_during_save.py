@@ -47,7 +47,7 @@ def main(run_dir: str, save: int, kill_at: int) -> None:
     Checkpoints.save = save_and_count
     config = tiny_config(UPDATES, num_seeds=2)
     folder = RunFolder(run_dir).create()
-    runner.train(runner.SeedChunks(make_fake_learner()), config, RUN, folder, "kill")
+    runner.run_chunked(runner.SeedChunks(make_fake_learner()), config, RUN, folder, "kill")
     sys.setprofile(None)
     print(counted[0])
 

@@ -90,10 +90,10 @@ def resume_matches(root: Path) -> bool:
     learner = ppo.learner(config)
     chunks = runner.SeedChunks(learner, make_placement(4, "envs"))
     whole, split = RunFolder(root / "whole").create(), RunFolder(root / "split").create()
-    runner.train(chunks, config, QUIET, whole, "test")
+    runner.run_chunked(chunks, config, QUIET, whole, "test")
     first = RunConfig(**{**QUIET.__dict__, "stop_after_updates": 2})
-    runner.train(chunks, config, first, split, "test")
-    runner.train(chunks, config, QUIET, split, "test", resume=True)
+    runner.run_chunked(chunks, config, first, split, "test")
+    runner.run_chunked(chunks, config, QUIET, split, "test", resume=True)
     abstract = chunks.abstract_state(runner.seed_keys(config.seed, config.num_seeds))
     a = Checkpoints(whole.checkpoints_path, keep=3).restore(abstract)[1]
     b = Checkpoints(split.checkpoints_path, keep=3).restore(abstract)[1]

@@ -365,7 +365,8 @@ def test_kill_9_at_random_points_of_checkpoint_writes_then_resume_is_exact():
     for run_dir, (code, err) in kills.result().items():
         assert code == -signal.SIGKILL, (run_dir.name, err)
         folder = RunFolder(run_dir)
-        summary = runner.train(compiled_once(LEARNER), CONFIG, QUIET, folder, "t", resume=True)
+        chunks = compiled_once(LEARNER)
+        summary = runner.run_chunked(chunks, CONFIG, QUIET, folder, "t", resume=True)
         assert summary["status"] == "complete", (run_dir.name, summary)
         assert_exact(run_dir)
         assert logged_updates(run_dir) == [3, 6, 9], run_dir.name

@@ -49,7 +49,7 @@ def uninterrupted(learner, config, num_updates):
 def test_chunked_run_equals_one_uninterrupted_scan(tmp_path, chunks):
     learner, config = LEARNER, tiny_config(7, num_seeds=2)  # chunks of 3, 3, 1
     folder = RunFolder(tmp_path / "run").create()
-    summary = runner.train(chunks, config, QUIET, folder, "test")
+    summary = runner.run_chunked(chunks, config, QUIET, folder, "test")
     assert summary["status"] == "complete" and summary["updates"] == 7
     step, state = latest_state(folder, learner, config)
     expected, metrics = uninterrupted(learner, config, 7)
@@ -62,14 +62,14 @@ def test_chunked_run_equals_one_uninterrupted_scan(tmp_path, chunks):
 def test_resume_continues_the_identical_trajectory(tmp_path, chunks):
     learner, config = LEARNER, tiny_config(8, num_seeds=2)
     whole = RunFolder(tmp_path / "whole").create()
-    runner.train(chunks, config, QUIET, whole, "test")
+    runner.run_chunked(chunks, config, QUIET, whole, "test")
     split = RunFolder(tmp_path / "split").create()
-    first = runner.train(
+    first = runner.run_chunked(
         chunks, config, dataclasses.replace(QUIET, stop_after_updates=4), split, "test"
     )
     assert first["status"] == "stopped" and first["latest_checkpoint"] == 4
     fresh = runner.SeedChunks(make_fake_learner())  # as a new process would build it
-    second = runner.train(fresh, config, QUIET, split, "test", resume=True)
+    second = runner.run_chunked(fresh, config, QUIET, split, "test", resume=True)
     assert second["status"] == "complete" and second["updates"] == 8
     assert_trees_equal(latest_state(split, learner, config), latest_state(whole, learner, config))
     records = [json.loads(line) for line in split.metrics_path.read_text().splitlines()]
@@ -84,10 +84,10 @@ def test_resume_drops_log_lines_written_after_the_checkpoint(tmp_path, chunks):
     config = tiny_config(9, num_seeds=2)
     folder = RunFolder(tmp_path / "run").create()
     sparse = dataclasses.replace(QUIET, checkpoint_every=2, stop_after_updates=6)
-    runner.train(chunks, config, sparse, folder, "test")  # logs 3, 6; saves 6 (the end)
+    runner.run_chunked(chunks, config, sparse, folder, "test")  # logs 3, 6; saves 6 (the end)
     with folder.metrics_path.open("a") as f:  # as if a crash came after logging update 9
         f.write(json.dumps({"update": 9, "env_steps": 72}) + "\n")
-    runner.train(chunks, config, QUIET, folder, "test", resume=True)
+    runner.run_chunked(chunks, config, QUIET, folder, "test", resume=True)
     updates = [json.loads(line)["update"] for line in folder.metrics_path.read_text().splitlines()]
     assert updates == [3, 6, 9]
 
@@ -97,7 +97,7 @@ def test_resume_before_the_first_checkpoint_starts_at_update_0(tmp_path, chunks)
     config = tiny_config(6, num_seeds=2)
     folder = RunFolder(tmp_path / "run").create()
     folder.metrics_path.write_text(json.dumps({"update": 3, "run_wall_s": 9.0}) + '\n{"upd')
-    summary = runner.train(chunks, config, QUIET, folder, "test", resume=True)
+    summary = runner.run_chunked(chunks, config, QUIET, folder, "test", resume=True)
     assert summary["status"] == "complete" and summary["updates"] == 6
     assert summary["run_wall_s"] == summary["wall_s"]
     assert_trees_equal(
@@ -129,7 +129,7 @@ def test_nonfinite_params_stop_the_run_and_keep_the_last_good_checkpoint(tmp_pat
     config = tiny_config(9, num_seeds=2)  # chunks 1–3, 4–6 (NaN at 5), 7–9
     folder = RunFolder(tmp_path / "run").create()
     poisoned = runner.SeedChunks(make_fake_learner(nan_at_update=5))
-    summary = runner.train(poisoned, config, QUIET, folder, "test")
+    summary = runner.run_chunked(poisoned, config, QUIET, folder, "test")
     assert summary["status"] == "nonfinite"
     assert "updates 4–6" in summary["message"] and "update 3" in summary["message"]
     assert summary["updates"] == 3 and summary["latest_checkpoint"] == 3
@@ -151,9 +151,9 @@ def test_resume_of_a_run_killed_after_its_final_checkpoint_rewrites_its_summary(
     """Regression: such a run had no summary.json and --resume refused ("already did 3 of 3")."""
     config = tiny_config(3, num_seeds=2)
     folder = RunFolder(tmp_path / "run").create()
-    whole = runner.train(chunks, config, QUIET, folder, "test")
+    whole = runner.run_chunked(chunks, config, QUIET, folder, "test")
     folder.summary_path.unlink()  # as if killed between the final checkpoint and the summary
-    again = runner.train(chunks, config, QUIET, folder, "test", resume=True)
+    again = runner.run_chunked(chunks, config, QUIET, folder, "test", resume=True)
     assert json.loads(folder.summary_path.read_text()) == again
     assert again["status"] == "complete" and "summary is rewritten" in again["message"]
     timing = ("message", "wall_s", "run_wall_s", "compile_s", "steps_per_s")
@@ -164,7 +164,7 @@ def test_resume_of_a_run_killed_after_its_final_checkpoint_rewrites_its_summary(
     assert again["run_wall_s"] == last["run_wall_s"] and again["steps_per_s"] is None
     shorter = dataclasses.replace(config, total_env_steps=16)
     with pytest.raises(ValueError, match=r"^total_env_steps: the run already did 3 updates, more "):
-        runner.train(chunks, shorter, QUIET, folder, "test", resume=True)
+        runner.run_chunked(chunks, shorter, QUIET, folder, "test", resume=True)
 
 
 def signalling_learner(at_update: int):
@@ -189,11 +189,12 @@ def test_sigterm_stops_after_the_chunk_with_a_checkpoint_and_resumes(tmp_path, c
     folder = RunFolder(tmp_path / "run").create()
     rare = dataclasses.replace(QUIET, checkpoint_every=100)
     handler = signal.getsignal(signal.SIGTERM)
-    summary = runner.train(runner.SeedChunks(signalling_learner(2)), config, rare, folder, "t")
+    signalling = runner.SeedChunks(signalling_learner(2))
+    summary = runner.run_chunked(signalling, config, rare, folder, "t")
     assert summary["status"] == "interrupted" and summary["updates"] == 3
     assert Checkpoints(folder.checkpoints_path, keep=3).steps() == [3]
     assert signal.getsignal(signal.SIGTERM) is handler  # put back
-    runner.train(chunks, config, QUIET, folder, "t", resume=True)
+    runner.run_chunked(chunks, config, QUIET, folder, "t", resume=True)
     assert_trees_equal(
         latest_state(folder, LEARNER, config)[1], uninterrupted(LEARNER, config, 9)[0]
     )
@@ -203,7 +204,7 @@ def test_a_chunk_out_of_device_memory_is_one_line_naming_the_batch_and_keeps_the
     config = tiny_config(6, num_seeds=2)
     folder = RunFolder(tmp_path / "run").create()
     stop = dataclasses.replace(QUIET, stop_after_updates=3)
-    runner.train(runner.SeedChunks(LEARNER), config, stop, folder, "t")
+    runner.run_chunked(runner.SeedChunks(LEARNER), config, stop, folder, "t")
     full = runner.SeedChunks(LEARNER)
     oom = (
         "RESOURCE_EXHAUSTED: Out of memory while trying to allocate 36.29GiB. [executable_name='x']"
@@ -214,7 +215,7 @@ def test_a_chunk_out_of_device_memory_is_one_line_naming_the_batch_and_keeps_the
 
     full._compiled[3] = out_of_memory  # as the device would answer a chunk too large for it
     with pytest.raises(ValueError) as error:
-        runner.train(full, config, QUIET, folder, "t", resume=True)
+        runner.run_chunked(full, config, QUIET, folder, "t", resume=True)
     message = str(error.value)
     assert message.startswith("num_envs: one chunk of updates does not fit in memory (Out of")
     assert "allocate 36.29GiB)" in message and "num_minibatches" in message and "\n" not in message
@@ -227,14 +228,14 @@ def test_a_run_diverging_short_of_nan_is_a_warning_and_in_the_summary(tmp_path, 
     wild = runner.SeedChunks(make_fake_learner(lr=1e5), params_of=lambda s: s["params"])
     folder = RunFolder(tmp_path / "run").create()
     stop = dataclasses.replace(QUIET, stop_after_updates=3)
-    first = runner.train(wild, config, stop, folder, "t")
+    first = runner.run_chunked(wild, config, stop, folder, "t")
     assert first["divergence"]["update"] == 3
     message = first["divergence"]["message"]
     assert message.startswith("the run looks diverged at update 3 (loss/total ")
     assert "> 1e+08 (seeds 0, 1); largest |parameter| " in message
     assert "> 1e+04 (seeds 0, 1)); " in message and "lower the learning rate" in message
     assert capsys.readouterr().err.strip().splitlines() == [f"warning: {message}"]
-    second = runner.train(wild, config, QUIET, folder, "t", resume=True)
+    second = runner.run_chunked(wild, config, QUIET, folder, "t", resume=True)
     assert second["status"] == "complete" and second["divergence"] == first["divergence"]
     assert capsys.readouterr().err == ""  # warned once, where it began
     record = json.loads(folder.metrics_path.read_text().splitlines()[-1])
@@ -244,7 +245,7 @@ def test_a_run_diverging_short_of_nan_is_a_warning_and_in_the_summary(tmp_path, 
 def test_a_healthy_run_reports_no_divergence(tmp_path, chunks):
     folder = RunFolder(tmp_path / "run").create()
     healthy = runner.SeedChunks(LEARNER, params_of=lambda s: s["params"])
-    summary = runner.train(healthy, tiny_config(3, num_seeds=2), QUIET, folder, "t")
+    summary = runner.run_chunked(healthy, tiny_config(3, num_seeds=2), QUIET, folder, "t")
     assert summary["divergence"] is None
     record = json.loads(folder.metrics_path.read_text().splitlines()[-1])
     assert 0 < max(record["param_max_abs"]) < 10

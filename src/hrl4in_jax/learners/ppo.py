@@ -1,8 +1,8 @@
 """Flat recurrent PPO: one update = rollout scan → GAE → epochs × minibatches, all on device.
 
 `learner(config)` gives the run layer a `Learner(init, update)` of one seed; everything an
-update needs to continue exactly lives in `PPOTrainState`. `train(config, key)` runs a whole
-training as one jitted program (for tests and quick experiments).
+update needs to continue exactly lives in `PPOTrainState`. `run_jitted(config, key)` runs a
+whole training of one seed as one jitted program (for tests and quick experiments).
 """
 
 from __future__ import annotations
@@ -153,7 +153,7 @@ def _update_metrics(
     return metrics
 
 
-def train(config: TrainConfig, key: jax.Array) -> tuple[PPOTrainState, Metrics]:
+def run_jitted(config: TrainConfig, key: jax.Array) -> tuple[PPOTrainState, Metrics]:
     """The whole run of one seed as one jitted program; metrics leaves are `[num_updates]`."""
     flat = learner(config)
 

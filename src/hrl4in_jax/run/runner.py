@@ -36,7 +36,7 @@ from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder
 from hrl4in_jax.run.seed_chunks import SeedChunks, check_counters, seed_keys
 
-__all__ = ["SeedChunks", "check_counters", "nonfinite_metrics", "seed_keys", "train"]
+__all__ = ["SeedChunks", "check_counters", "nonfinite_metrics", "run_chunked", "seed_keys"]
 from hrl4in_jax.run.stop_signal import StopOnSignal
 from hrl4in_jax.run.write_errors import WriteError, checkpoint_what, quiet_failed_saves
 
@@ -56,7 +56,7 @@ def nonfinite_metrics(raw: dict[str, np.ndarray]) -> list[str]:
     return sorted(set(bad))
 
 
-def train(
+def run_chunked(
     chunks: SeedChunks,
     config: TrainConfig,
     run: RunConfig,

@@ -1,9 +1,9 @@
 """The learner over seeds: one compiled program for a chunk of K updates of N seeds.
 
 `SeedChunks` vmaps a learner's `init` and `update` over seeds and compiles a chunk once per
-length; the runner (`runner.train`) drives it and does the I/O between chunks. A train state or
-chunk that does not fit in memory (device or host) is a one-line ValueError naming what to
-lower. `check_counters` refuses budgets and seeds the learners' 32-bit counters cannot hold,
+length; the runner (`runner.run_chunked`) drives it and does the I/O between chunks. A train
+state or chunk that does not fit in memory (device or host) is a one-line ValueError naming what
+to lower. `check_counters` refuses budgets and seeds the learners' 32-bit counters cannot hold,
 before anything is created.
 """
 
