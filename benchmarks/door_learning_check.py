@@ -1,12 +1,13 @@
-"""A short learning check on the door env: several runs train side by side for one wall-clock
-budget, then their per-chunk training metrics are printed as JSON lines.
+"""A short learning check on the door env: one or more runs train for one wall-clock budget,
+then their per-chunk training metrics are printed as JSON lines.
 
 What to look for is a first stage rising (`env/grasped`, the share of env steps spent grasping
 the handle; `env/reward_progress`; `env/door_open`), not success at this budget. Each run is
-`python -m hrl4in_jax.train PRESET [FLAGS]` in a child process; all start together (a door
-update at 256 envs leaves most of a GPU idle, so runs side by side cost little each) and get
+`python -m hrl4in_jax.train PRESET [FLAGS]` in a child process; all start together and get
 SIGTERM after `--seconds` (each saves its last finished chunk and exits); run folders stay in
-`--runs`. A run is a preset name, or `LABEL=PRESET FLAGS...` for a variant:
+`--runs`. Processes on one GPU take turns, so n runs each get about 1/n of it: give one run the
+budget, or several only to compare them at equal wall-clock (benchmarks/RESULTS.md). A run is a
+preset name, or `LABEL=PRESET FLAGS...` for a variant:
 
     python benchmarks/door_learning_check.py --seconds 200 --runs /tmp/door_check \
         door-ppo door-hrl4in "freeze300=door-hrl4in --hrl.hl-freeze-updates 300"
