@@ -4,8 +4,10 @@ The suite's time goes to XLA compiles, which mostly keep one of CI's two cores b
 whose work is in child processes (fresh interpreters, the CLI, `jax.distributed` pairs, pip) can
 use the other. A test module declares such a check with `@job`, and its test reads the outcome
 with `the_check.result()`. When collection ends, `tests/conftest.py` moves the tests that name a
-job to the end of the session and starts their jobs, one at a time in that order; a job that no
-test named when collected runs when its result is read. Child processes are started with
+job to the end of the session, module by module in reverse order, and starts their jobs in a
+lane thread, one at a time in collection order. A test that reads a job the lane has not started
+runs it itself, so once the in-process tests are done the session's thread works through the
+jobs from the last while the lane works from the first. Child processes are started with
 `spawn`/`run`, so the session's end kills any that are still running.
 """
 
@@ -37,19 +39,21 @@ class Job:
 
     def __init__(self, fn: Callable[[Path], Any]):
         self.fn = fn
-        self._future: Future | None = None
+        self._future: Future = Future()
+        self._claimed = False  # by the lane or by a test's thread: whoever runs it
 
     def result(self) -> Any:
         """The check's outcome, or its exception raised again; runs it now if not started."""
-        if self._future is None:
-            self._future = Future()
-            self._run()
+        self._run_unless_claimed()
         return self._future.result()
 
-    def _run(self) -> None:
-        if _stopped.is_set() or not self._future.set_running_or_notify_cancel():
-            return
+    def _run_unless_claimed(self) -> None:
+        with _lock:
+            if self._claimed or _stopped.is_set():
+                return
+            self._claimed = True
         start = time.perf_counter()
+        self._future.set_running_or_notify_cancel()
         try:
             self._future.set_result(self.fn(Path(tempfile.mkdtemp(dir=_folder()))))
         except BaseException as e:  # handed to the test that reads the result
@@ -71,12 +75,12 @@ def jobs_named_by(test: Callable) -> list[Job]:
 
 
 def start(jobs: Iterable[Job]) -> None:
-    """Runs `jobs` one after another, in a daemon thread."""
-    queue = list({id(j): j for j in jobs if j._future is None}.values())
-    for j in queue:
-        j._future = Future()
+    """Runs `jobs` one after another in a daemon thread, skipping those a test has claimed."""
+    queue = list({id(j): j for j in jobs}.values())
     if queue:
-        threading.Thread(target=lambda: [j._run() for j in queue], daemon=True).start()
+        lane = threading.Thread(target=lambda: [j._run_unless_claimed() for j in queue])
+        lane.daemon = True
+        lane.start()
 
 
 def stop() -> None:

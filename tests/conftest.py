@@ -11,11 +11,16 @@ xla_flags.apply()  # as the CLIs do: in-process tests run under the flags traini
 
 @pytest.hookimpl(trylast=True)  # after -k and -m have deselected
 def pytest_collection_modifyitems(session, config, items):
-    """The tests that read a background job go last, so the others run beside the jobs."""
+    """The tests that read a background job go last, so the others run beside the jobs, and
+    their modules in reverse order: the lane starts the jobs from the first, the session's
+    thread (once the other tests are done) from the last."""
     jobs = {id(item): background.jobs_named_by(getattr(item, "function", None)) for item in items}
-    items[:] = sorted(items, key=lambda item: bool(jobs[id(item)]))  # stable: order kept
+    reading = [item for item in items if jobs[id(item)]]
+    modules = list(dict.fromkeys(item.module for item in reading))
+    last = sorted(reading, key=lambda item: -modules.index(item.module))  # stable within one
+    items[:] = [item for item in items if not jobs[id(item)]] + last
     if not config.option.collectonly and not hasattr(config, "workerinput"):  # xdist: on read
-        background.start(j for item in items for j in jobs[id(item)])
+        background.start(j for item in reading for j in jobs[id(item)])
 
 
 def pytest_sessionfinish(session, exitstatus):

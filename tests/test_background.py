@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import background
@@ -38,3 +39,24 @@ def test_a_child_over_its_time_limit_is_killed():
     with pytest.raises(subprocess.TimeoutExpired):
         background.finish(child, 0.5)
     assert child.returncode is not None
+
+
+def test_a_job_the_lane_has_not_started_runs_in_the_thread_that_reads_it():
+    started, gate, ran_in = threading.Event(), threading.Event(), {}
+
+    def slow(folder):
+        ran_in["slow"] = threading.current_thread()
+        started.set()
+        gate.wait(60)
+
+    def quick(folder):
+        ran_in["quick"] = threading.current_thread()
+        return 7
+
+    first, second = background.job(slow), background.job(quick)
+    background.start([first, second])
+    assert started.wait(60)  # the lane is inside `slow`
+    assert second.result() == 7 and ran_in["quick"] is threading.current_thread()
+    gate.set()
+    first.result()
+    assert ran_in["slow"] is not threading.current_thread()

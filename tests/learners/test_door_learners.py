@@ -1,5 +1,5 @@
 """Both learners on the door env: the env's HRL defaults, the depth encoder, and (in child
-processes, a background job) a flat PPO update and the CLI round trip of a tiny `door-hrl4in`
+processes, two background jobs) a flat PPO update and the CLI round trip of a tiny `door-hrl4in`
 run (its updates, checkpoint and summary) that `python -m hrl4in_jax.evaluate` reads."""
 
 from __future__ import annotations
@@ -89,15 +89,25 @@ print(json.dumps({"finite": bool(finite), "env_steps": int(metrics["env_steps"][
 """
 
 
+def _child_env() -> dict[str, str]:
+    here = Path(__file__).parent  # the children import TINY from this module
+    return dict(background.package_flags_env(), PYTHONPATH=f"{here}:{here.parent}")
+
+
 @background.job
-def door_runs(folder: Path) -> dict:
-    """A flat PPO update, then a tiny `door-hrl4in` CLI run and its evaluation. (That a chunk
-    of updates equals the updates one at a time holds whatever the env; the toy tests it.)"""
-    here = Path(__file__).parent  # the child imports TINY from this module
-    env = dict(background.package_flags_env(), PYTHONPATH=f"{here}:{here.parent}")
-    checks = background.run([sys.executable, "-c", _PPO_UPDATE], 600, env=env)
+def door_ppo_update(folder: Path) -> dict:
+    """A flat PPO update on the door env. (That a chunk of updates equals the updates one at a
+    time holds whatever the env; the toy tests it.)"""
+    checks = background.run([sys.executable, "-c", _PPO_UPDATE], 600, env=_child_env())
     if checks.returncode:
         raise AssertionError(checks.stderr[-3000:])
+    return json.loads(checks.stdout.strip().splitlines()[-1])
+
+
+@background.job
+def door_cli_round_trip(folder: Path) -> dict:
+    """A tiny `door-hrl4in` CLI run and its evaluation."""
+    env = _child_env()
     run_dir = folder / "run"
     train = [sys.executable, "-m", "hrl4in_jax.train", "door-hrl4in", "--num-envs", "4"]
     train += ["--num-steps", "8", "--total-env-steps", "64", "--env.door.max-steps", "20"]
@@ -108,7 +118,6 @@ def door_runs(folder: Path) -> dict:
     evaluate = [sys.executable, "-m", "hrl4in_jax.evaluate", str(run_dir), "--episodes", "3"]
     evaluated = background.run(evaluate + ["--out", str(out)], 600, env=env)
     return {
-        "checks": json.loads(checks.stdout.strip().splitlines()[-1]),
         "train": trained,
         "evaluate": evaluated,
         "eval": json.loads(out.read_text()) if out.exists() else None,
@@ -116,10 +125,13 @@ def door_runs(folder: Path) -> dict:
     }
 
 
-def test_door_learners_update_and_the_cli_round_trip():
-    outcome = door_runs.result()
-    ppo = outcome["checks"]
+def test_a_flat_ppo_update_on_the_door_is_finite():
+    ppo = door_ppo_update.result()
     assert ppo["finite"] and ppo["env_steps"] == TINY.steps_per_update
+
+
+def test_a_tiny_door_hrl4in_run_trains_from_the_cli_and_evaluates():
+    outcome = door_cli_round_trip.result()
     train, evaluate = outcome["train"], outcome["evaluate"]
     assert train.returncode == 0, train.stderr[-2000:]
     assert "complete: 64 env steps per seed" in train.stdout
