@@ -78,7 +78,7 @@ def replay_decisions(config) -> int:
     """HL decisions in one rollout of a fresh policy (what the HL replays each epoch)."""
     setup = hrl4in.make_setup(config)
     state = make_learner(config).init(jax.random.PRNGKey(config.seed))
-    agent, carry = hrl_agent(setup), hrl4in.rollout_carry(state.carry)
+    agent, carry = hrl_agent(setup), state.carry
     rollout = jax.jit(
         lambda s, c: collect(setup.env, agent, (s.hl_params, s.ll_params), c, config.num_steps)[1]
     )

@@ -54,7 +54,7 @@ def _collect(ts0, num_steps=32):
     setup = hrl4in.make_setup(SMALL)
     agent = hrl_agent(setup)
     run = jax.jit(lambda p, c: collect(setup.env, agent, p, c, num_steps))
-    carry, traj = run((ts0.hl_params, ts0.ll_params), hrl4in.rollout_carry(ts0.carry))
+    carry, traj = run((ts0.hl_params, ts0.ll_params), ts0.carry)
     return setup, carry.memory, traj.agent, traj
 
 
@@ -103,7 +103,8 @@ def test_log_probs_are_of_the_unmasked_samples_and_replay_matches(run):
     setup, _, step, traj = _collect(ts0)
     obs = ll_observation(traj.obs, step.ll_extra)
     replay = jax.jit(lambda *a: unroll(*a)[1:], static_argnums=0)  # eager replays compile slowly
-    dist, value = replay(setup.ll_model, ts0.ll_params, ts0.carry.ll_hidden, obs, step.decision)
+    hidden = ts0.carry.memory.ll_hidden
+    dist, value = replay(setup.ll_model, ts0.ll_params, hidden, obs, step.decision)
     np.testing.assert_allclose(dist.log_prob(step.ll.action), step.ll.log_prob, atol=1e-5)
     np.testing.assert_allclose(value, step.ll.value, atol=1e-5)
     # Some stored LL actions command a component that the selector masked out.
@@ -112,7 +113,7 @@ def test_log_probs_are_of_the_unmasked_samples_and_replay_matches(run):
     hl_dist, hl_value = replay(
         setup.hl_model,
         ts0.hl_params,
-        ts0.carry.hl_hidden,
+        ts0.carry.memory.hl_hidden,
         traj.obs,
         step.hl.reset,
         step.decision,
@@ -157,9 +158,8 @@ def test_subgoal_std_schedule_reaches_its_final_scale_and_gets_no_gradient(run):
     ts = states[-1]
     setup = hrl4in.make_setup(SMALL)
     apply = jax.jit(setup.hl_model.apply)
-    _, dist, _ = apply(
-        ts.hl_params, ts.carry.hl_hidden, ts.carry.env_state.obs, ts.carry.episode_start
-    )
+    memory = ts.carry.memory
+    _, dist, _ = apply(ts.hl_params, memory.hl_hidden, ts.carry.env_state.obs, memory.episode_start)
     (b,) = [
         x for p, x in jax.tree_util.tree_leaves_with_path(ts.hl_params) if "std_param" in str(p)
     ]

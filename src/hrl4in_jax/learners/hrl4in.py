@@ -17,7 +17,7 @@ import numpy as np
 from flax import struct
 
 from hrl4in_jax.config import TrainConfig
-from hrl4in_jax.envs.core import State, SubgoalSpace
+from hrl4in_jax.envs.core import SubgoalSpace
 from hrl4in_jax.learners.api import EvalPolicy, Learner, Metrics, agent_policy, env_batched_fields
 from hrl4in_jax.learners.env_factory import actor_critic, check_encoder, make_env, make_network
 from hrl4in_jax.learners.metrics import all_finite, episode_metrics
@@ -26,40 +26,12 @@ from hrl4in_jax.nn.actor_critic import ActorCritic
 from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead, ProductHead, with_std_scale
 from hrl4in_jax.rl import options as opts
 from hrl4in_jax.rl.gae import gae
-from hrl4in_jax.rl.hl_entries import HLRecord, hl_rows, trained_decisions
+from hrl4in_jax.rl.hl_entries import hl_rows, trained_decisions
 from hrl4in_jax.rl.hrl_agent import HRLAct, HRLMemory, HRLSetup, hrl_agent, ll_observation
 from hrl4in_jax.rl.learner_update import Sequences, pack_counted, ppo_learner_update, sgd_summary
 from hrl4in_jax.rl.option_gae import option_gae
 from hrl4in_jax.rl.ppo_update import make_optimizer
 from hrl4in_jax.rl.rollout import RolloutCarry, Transition, collect
-
-
-@struct.dataclass
-class HRLCarry:
-    """What one rollout hands the next (an option may run on across the boundary): the
-    rollout's carry with the agent's memory spelled out, as checkpoints store it."""
-
-    env_state: State  # batched over envs
-    ll_hidden: jax.Array  # [N, G]
-    hl_hidden: jax.Array  # [N, G], the HL's state after its last decision
-    episode_start: jax.Array  # [N] bool, the next observation starts an episode
-    options: opts.Options
-    hl_record: HLRecord  # the running option's HL decision
-    key: jax.Array
-
-
-def rollout_carry(c: HRLCarry) -> RolloutCarry:
-    """`c` as the rollout scan carries it."""
-    memory = HRLMemory(c.ll_hidden, c.hl_hidden, c.episode_start, c.options, c.hl_record)
-    return RolloutCarry(c.env_state, memory, c.key)
-
-
-def hrl_carry(c: RolloutCarry) -> HRLCarry:
-    """The rollout scan's carry `c` as the train state holds it."""
-    m = c.memory
-    return HRLCarry(
-        c.env_state, m.ll_hidden, m.hl_hidden, m.episode_start, m.options, m.hl_record, c.key
-    )
 
 
 @struct.dataclass
@@ -70,7 +42,7 @@ class HRLTrainState:
     hl_opt_state: Any
     ll_params: Any
     ll_opt_state: Any
-    carry: HRLCarry
+    carry: RolloutCarry  # env states, the agent's `HRLMemory`, key: what the next rollout continues
     update: jax.Array  # int32, updates done so far
 
 
@@ -142,7 +114,7 @@ def learner(config: TrainConfig) -> Learner:
         ll_obs = ll_observation(env_state.obs, opts.ll_inputs(space, options, env_state.obs))
         ll_params = setup.ll_model.init(ll_key, hidden, ll_obs, start)
         memory = agent.init((hl_params, ll_params), env_state.obs)
-        carry = hrl_carry(RolloutCarry(env_state, memory, sample_key))
+        carry = RolloutCarry(env_state, memory, sample_key)
         return HRLTrainState(
             hl_params=hl_params,
             hl_opt_state=hl_opt.init(hl_params),
@@ -164,10 +136,9 @@ def learner(config: TrainConfig) -> Learner:
         key, hl_sgd_key, ll_sgd_key = jax.random.split(ts.carry.key, 3)
         start = ts.carry.replace(key=key)
         params = (ts.hl_params, ts.ll_params)
-        end, traj = collect(env, agent, params, rollout_carry(start), num_steps)
-        carry = hrl_carry(end)
-        ll_params, ll_opt_state, ll_sgd = _update_ll(ts, start, carry, traj, ll_sgd_key)
-        hl_params, hl_opt_state, hl_sgd = _update_hl(ts, start, carry, traj, hl_sgd_key)
+        carry, traj = collect(env, agent, params, start, num_steps)
+        ll_params, ll_opt_state, ll_sgd = _update_ll(ts, start.memory, carry, traj, ll_sgd_key)
+        hl_params, hl_opt_state, hl_sgd = _update_hl(ts, start.memory, carry, traj, hl_sgd_key)
         frozen = ts.update < hrl.hl_freeze_updates
         keep = lambda old, new: jax.tree.map(lambda o, n: jnp.where(frozen, o, n), old, new)
         new_ts = HRLTrainState(
@@ -181,19 +152,20 @@ def learner(config: TrainConfig) -> Learner:
         metrics = _metrics(space, new_ts, traj, ll_sgd, hl_sgd, num_envs * num_steps)
         metrics["hl_frozen"] = frozen.astype(jnp.int32)
         # the share of envs whose option ran across the rollout's start (trained now if it ended)
-        metrics["hl/carried_options"] = jnp.mean(start.options.need_decision == 0)
+        metrics["hl/carried_options"] = jnp.mean(start.memory.options.need_decision == 0)
         metrics["hl/subgoal_std_scale"] = std_scale
         return new_ts, metrics
 
     def _update_ll(ts, start, carry, traj, key):
-        """The LL's PPO update: GAE with option ends terminal, then its epochs."""
-        ppo, step = config.ppo, traj.agent
-        extra = opts.ll_inputs(space, carry.options, carry.env_state.obs)
+        """The LL's PPO update: GAE with option ends terminal, then its epochs (`start` the
+        agent's memory at the rollout's start, `carry` the rollout's carry at its end)."""
+        ppo, step, memory = config.ppo, traj.agent, carry.memory
+        extra = opts.ll_inputs(space, memory.options, carry.env_state.obs)
         _, _, last_value = setup.ll_model.apply(
             ts.ll_params,
-            carry.ll_hidden,
+            memory.ll_hidden,
             ll_observation(carry.env_state.obs, extra),
-            carry.options.need_decision,
+            memory.options.need_decision,
         )
         advantages, returns = gae(
             step.ll_reward,
@@ -231,9 +203,9 @@ def learner(config: TrainConfig) -> Learner:
     def _update_hl(ts, start, carry, traj, key):
         """The HL's PPO update: GAE over the options that end in this rollout (the one carried
         in from the last rollout first), then epochs over their decisions."""
-        ppo, step = hrl.hl, traj.agent
+        ppo, step, memory = hrl.hl, traj.agent, carry.memory
         _, _, last_value = setup.hl_model.apply(
-            ts.hl_params, carry.hl_hidden, carry.env_state.obs, carry.episode_start
+            ts.hl_params, memory.hl_hidden, carry.env_state.obs, memory.episode_start
         )
         carried = jnp.logical_not(start.options.need_decision)  # an option ran across the start
         rows = hl_rows(  # [T + 1, N]
@@ -251,7 +223,7 @@ def learner(config: TrainConfig) -> Learner:
             traj.truncated,
             step.hl_final_value,
         )
-        trained = trained_decisions(rows.decision, jnp.logical_not(carry.options.need_decision))
+        trained = trained_decisions(rows.decision, jnp.logical_not(memory.options.need_decision))
         advantages, returns = option_gae(
             rows.decision,
             rows.reward,
@@ -297,7 +269,7 @@ def learner(config: TrainConfig) -> Learner:
 
 def _env_batched(ts: HRLTrainState) -> HRLTrainState:
     """Everything in the rollout carry but its key carries the env batch."""
-    carry = HRLCarry(True, True, True, True, True, True, False)
+    carry = RolloutCarry(env_state=True, memory=True, key=False)
     return env_batched_fields(ts, HRLTrainState(False, False, False, False, carry, False))
 
 
