@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import time
 
 import jax
@@ -42,9 +43,12 @@ def door_options(preset: str, depth: int, args) -> DoorConfig:
 
 
 def door_config(preset: str, depth: int, num_envs: int, args) -> TrainConfig:
-    """The preset with another env count, `door_options` and, for CPU smoke runs, networks
-    scaled by `--network-scale`."""
+    """The preset with another env count (each level's minibatches cut to a divisor of it),
+    `door_options` and, for CPU smoke runs, networks scaled by `--network-scale`."""
     base = PRESETS[preset].config
+    fit = lambda ppo: dataclasses.replace(
+        ppo, num_minibatches=math.gcd(num_envs, ppo.num_minibatches)
+    )
     door = door_options(preset, depth, args)
     network = base.network
     if args.network_scale != 1.0:
@@ -56,6 +60,8 @@ def door_config(preset: str, depth: int, num_envs: int, args) -> TrainConfig:
         base,
         env=dataclasses.replace(base.env, door=door),
         network=network,
+        ppo=fit(base.ppo),
+        hrl=dataclasses.replace(base.hrl, hl=fit(base.hrl.hl)),
         num_envs=num_envs,
         num_steps=args.num_steps,
         num_seeds=args.num_seeds,
@@ -134,6 +140,7 @@ def main() -> None:
                     preset=preset,
                     seeds=args.num_seeds,
                     gru=config.network.gru_size,
+                    minibatches=config.ppo.num_minibatches,
                     env_steps_per_s=round(rate, 1),
                     compile_s=round(result["compile_s"], 2),
                     temp_gib=result["temp_gib"],

@@ -23,8 +23,8 @@ def test_every_row_is_its_preset_at_the_same_env_steps(tmp_path):
         preset, config, _ = parse(argv)
         assert preset == row.preset and config.env.name == "door" and config.num_seeds == 5
         steps[name] = config.num_updates * config.num_envs * config.num_steps
-    # 50M rounded down to whole updates: of 256 × 128 (PPO, HRL4IN), of 64 × 1000 (HAC)
-    assert set(steps.values()) == {49_971_200, 49_984_000} and steps["hac"] == 49_984_000
+    # 50M rounded down to whole updates: of 4096 × 128 (PPO, HRL4IN), of 64 × 1000 (HAC)
+    assert set(steps.values()) == {49_807_360, 49_984_000} and steps["hac"] == 49_984_000
 
 
 def test_final_base_xy_is_read_after_each_episodes_last_step():

@@ -174,17 +174,26 @@ TOY_PRESETS: dict[str, Preset] = {
 _DOOR_NETWORK = NetworkConfig(
     hidden_size=256, gru_size=512, conv_kernels=(3, 3, 3), conv_strides=(2, 1, 1)
 )
-_DOOR_BUDGET = dict(num_envs=256, num_steps=128, total_env_steps=50_000_000, chunk_updates=20)
+# 4096 envs × 128 steps (95 updates of 524,288 env steps), 32 minibatches at each level. On a GPU
+# the door's step is latency-bound below a few thousand envs (HRL4IN trains 5.2× faster at 4096
+# than at 256), and in one-seed checks at 256 envs × 4 minibatches HRL4IN's selector collapsed to
+# base-only by 8.5M env steps while at 4096 × 32 it did not (benchmarks/RESULTS.md, door training).
+_DOOR_BUDGET = dict(num_envs=4096, num_steps=128, total_env_steps=50_000_000, chunk_updates=5)
+_DOOR_MINIBATCHES = 32
 
-# The authors' door (Gibson) script, its LL/HL settings and terminal time limit, with 256 envs ×
-# 128 steps in 4 minibatches instead of their 1 env × 1024: on a GPU many envs are nearly free.
+# The authors' door (Gibson) script, its LL/HL settings and terminal time limit, with the batch
+# above instead of their 1 env × 1024 steps in 1 minibatch.
 _DOOR_HRL4IN = TrainConfig(
     algo="hrl4in",
     env=EnvConfig(name="door", timeout_terminal=True, door=DoorConfig()),
     network=_DOOR_NETWORK,
-    ppo=PPOConfig(lr=1e-4, clip_eps=0.1, anneal_clip=True, ent_coef=0.01, num_minibatches=4),
+    ppo=PPOConfig(
+        lr=1e-4, clip_eps=0.1, anneal_clip=True, ent_coef=0.01, num_minibatches=_DOOR_MINIBATCHES
+    ),
     hrl=HRLConfig(
-        hl=PPOConfig(lr=1e-5, gamma=0.99, clip_eps=0.1, ent_coef=0.01, num_minibatches=4),
+        hl=PPOConfig(
+            lr=1e-5, gamma=0.99, clip_eps=0.1, ent_coef=0.01, num_minibatches=_DOOR_MINIBATCHES
+        ),
         intrinsic="paper",
         intrinsic_scale=30.0,
     ),
@@ -202,7 +211,7 @@ def _door_ablation(**door_fields) -> TrainConfig:
 
 DOOR_PRESETS: dict[str, Preset] = {
     "door-hrl4in": Preset(
-        "HRL4IN on the door env, the authors' door script with 256 envs × 128 (50M steps)",
+        "HRL4IN on the door env, the authors' door script with 4096 envs × 128 (50M steps)",
         _DOOR_HRL4IN,
     ),
     # The paper's flat baseline: its table's PPO (no run script was released) with the same
@@ -212,7 +221,9 @@ DOOR_PRESETS: dict[str, Preset] = {
         dataclasses.replace(
             _DOOR_HRL4IN,
             algo="ppo",
-            ppo=PPOConfig(lr=1e-4, gamma=0.99, clip_eps=0.2, ent_coef=0.01, num_minibatches=4),
+            ppo=PPOConfig(
+                lr=1e-4, gamma=0.99, clip_eps=0.2, ent_coef=0.01, num_minibatches=_DOOR_MINIBATCHES
+            ),
         ),
     ),
     "door-hrl4in-no-selector": Preset(

@@ -111,6 +111,7 @@ def door_cli_round_trip(folder: Path) -> dict:
     run_dir = folder / "run"
     train = [sys.executable, "-m", "hrl4in_jax.train", "door-hrl4in", "--num-envs", "4"]
     train += ["--num-steps", "8", "--total-env-steps", "64", "--env.door.max-steps", "20"]
+    train += ["--ppo.num-minibatches", "2", "--hrl.hl.num-minibatches", "2"]
     train += ["--network.hidden-size", "16", "--network.gru-size", "16"]
     train += ["--run-dir", str(run_dir), "--progress", "off"]
     trained = background.run(train, 600, env=env)
