@@ -5,8 +5,10 @@
 # names. SIGTERM makes the trainer stop after its chunk with a checkpoint. What comes back:
 # $OUT/results.tgz (the evaluated units and their figures, untar at the repository root; the
 # table is made from them with --report-only) and, per unfinished unit, its run folder as
-# $OUT/runs_<row>_<unit>.tgz when under 16 MiB (GRU-512 units are larger: give a unit few
-# enough seeds and env steps to finish in one call, e.g. ARGS="--total-env-steps 5000000").
+# $OUT/runs_<row>_<unit>.tgz when under 16 MiB. GRU-512 units are larger (a door-hrl4in
+# checkpoint is 24 MB a seed), so a unit that needs more than one call (one seed of 50M env steps
+# at 4096 envs takes about 10 minutes on an H100 or H200) continues only on the same machine: make
+# the next call while it is still held, and runs/door_gpu is still there.
 set -u
 DEADLINE=${DEADLINE:-570}
 source benchmarks/gpu_setup.sh
