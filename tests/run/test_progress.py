@@ -13,15 +13,17 @@ def test_compact_counts_and_eta():
 
 
 def test_status_line_shows_steps_rate_return_success_and_eta():
-    text = status_text(1_000_000, 2_000_000, 50_000.0, 9.5, 0.875, "0:00:20")
-    assert text == "1M/2M steps · 50k steps/s · return 9.5 · success 0.88 · ETA 0:00:20"
-    assert "return - · success -" in status_text(0, 1, 1.0, math.nan, math.nan, "?")
+    text = status_text(1_000_000, 2_000_000, 50_000.0, 9.5, 0.875, 1234, "0:00:20")
+    assert text == (
+        "1M/2M steps · 50k steps/s · return 9.5 · success 0.88 (1.23k episodes) · ETA 0:00:20"
+    )
+    assert "return - · success - · ETA" in status_text(0, 1, 1.0, math.nan, math.nan, 0, "?")
 
 
 def test_lines_mode_prints_one_line_per_update_and_off_prints_nothing(capsys):
     with ProgressDisplay("lines", 4000, 0, num_seeds=2) as display:
-        display.update(2000, 200.0, 1.0, 0.5)  # 100 steps/s per seed: 20 s left
+        display.update(2000, 200.0, 1.0, 0.5, 8)  # 100 steps/s per seed: 20 s left
     assert capsys.readouterr().out.strip().endswith("ETA 0:00:20")
     with ProgressDisplay("off", 4000, 0, num_seeds=1) as display:
-        display.update(2000, 200.0, 1.0, 0.5)
+        display.update(2000, 200.0, 1.0, 0.5, 8)
     assert capsys.readouterr().out == ""

@@ -28,10 +28,18 @@ def eta(remaining_steps: int, per_seed_steps_per_s: float) -> str:
 
 
 def status_text(
-    env_steps: int, total: int, steps_per_s: float, ret: float, success: float, eta_text: str
+    env_steps: int,
+    total: int,
+    steps_per_s: float,
+    ret: float,
+    success: float,
+    episodes: float,
+    eta_text: str,
 ) -> str:
+    """One status line; return and success are of the `episodes` that ended in the last chunk
+    (all seeds), which the line names since a chunk can end few of them."""
     ret_text = "-" if math.isnan(ret) else f"{ret:.3g}"
-    success_text = "-" if math.isnan(success) else f"{success:.2f}"
+    success_text = "-" if math.isnan(success) else f"{success:.2f} ({si(episodes)} episodes)"
     return (
         f"{si(env_steps)}/{si(total)} steps · {si(steps_per_s)} steps/s · "
         f"return {ret_text} · success {success_text} · ETA {eta_text}"
@@ -63,13 +71,16 @@ class ProgressDisplay:
         if self._bar is not None:
             self._bar.stop()
 
-    def update(self, env_steps: int, steps_per_s: float, ret: float, success: float) -> None:
+    def update(
+        self, env_steps: int, steps_per_s: float, ret: float, success: float, episodes: float
+    ) -> None:
         text = status_text(
             env_steps,
             self.total,
             steps_per_s,
             ret,
             success,
+            episodes,
             eta(self.total - env_steps, steps_per_s / self.num_seeds),
         )
         if self._bar is not None:

@@ -152,9 +152,9 @@ def run_chunked(
                         _written(folder.metrics_path, log.write, last)
                         if divergence is None and (divergence := first_divergence([last])):
                             _warn(divergence["message"], primary)
-                        ret, success = _scores(last)
+                        ret, success, episodes = _scores(last)
                         average_rate = (done - (resumed_at or 0)) * spu * n / run_s
-                        display.update(done * spu, average_rate, ret, success)
+                        display.update(done * spu, average_rate, ret, success, episodes)
                         if chunk_index % run.checkpoint_every == 0 or done == stop_at:
                             _save(checkpoints, done, states, last, saved)
                             saved = done
@@ -219,7 +219,7 @@ def _save(
     checkpoints: Checkpoints, step: int, states: Any, record: dict | None, pending: int | None
 ) -> None:
     """Starts saving `step`; orbax raises here what failed in the save still `pending`."""
-    ret, success = _scores(record)
+    ret, success, _ = _scores(record)
     try:
         checkpoints.save(step, states, success, ret)
     except Exception as e:  # orbax and tensorstore raise many types for a failed write
@@ -330,10 +330,16 @@ def _earlier_wall_s(record: dict[str, Any] | None) -> float:
     return float(record.get("run_wall_s", record.get("wall_s", 0.0)))
 
 
-def _scores(record: dict[str, Any] | None) -> tuple[float, float]:
-    """`(mean return, mean success)` over seeds of a chunk record; NaN where there is none."""
+def _scores(record: dict[str, Any] | None) -> tuple[float, float, float]:
+    """`(mean return, mean success, episodes)` of a chunk record: means over seeds (NaN where
+    there is none) and the episodes that ended in the chunk, summed over seeds."""
     record = record or {}
-    return seed_mean(record.get("episode_return", [])), seed_mean(record.get("success", []))
+    episodes = float(np.nansum(np.asarray(record.get("episodes", []), float)))
+    return (
+        seed_mean(record.get("episode_return", [])),
+        seed_mean(record.get("success", [])),
+        episodes,
+    )
 
 
 def _nonfinite_message(
