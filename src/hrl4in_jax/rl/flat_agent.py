@@ -49,6 +49,17 @@ def policy_step(
     return hidden, PolicyStep(reset, action, dist.log_prob(action), value)
 
 
+def truncation_value(
+    model: ActorCritic, params: Any, hidden: jax.Array, ended: State, bootstrap: bool
+) -> jax.Array:
+    """`[N]` the value of each env's pre-reset final observation (`ended.obs`) from `hidden`,
+    which GAE uses where an episode was truncated; zeros when the time limit is terminal."""
+    if not bootstrap:
+        return jnp.zeros(ended.done.shape, jnp.float32)
+    _, _, value = model.apply(params, hidden, ended.obs, jnp.zeros_like(ended.done))
+    return value
+
+
 @struct.dataclass
 class FlatMemory:
     """The flat agent's memory (leaves `[N, ...]`)."""
@@ -84,11 +95,7 @@ def flat_agent(
         return FlatMemory(hidden, jnp.zeros_like(memory.episode_start)), step.action, step
 
     def transition(params, memory: FlatMemory, acted: PolicyStep, info: Info, ended: State):
-        if bootstrap_truncation:
-            no_reset = jnp.zeros_like(acted.reset)
-            _, _, final_value = model.apply(params, memory.hidden, ended.obs, no_reset)
-        else:
-            final_value = jnp.zeros_like(acted.value)
+        final_value = truncation_value(model, params, memory.hidden, ended, bootstrap_truncation)
         return memory.replace(episode_start=ended.done), FlatStep(acted, final_value)
 
     return Agent(num_keys=1, init=init, act=act, observe=no_options, transition=transition)

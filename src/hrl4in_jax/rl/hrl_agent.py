@@ -21,7 +21,7 @@ from hrl4in_jax.envs.core import Env, State, SubgoalSpace
 from hrl4in_jax.nn.actor_critic import ActorCritic
 from hrl4in_jax.rl import options as opts
 from hrl4in_jax.rl.agent import Agent, Info, batch_size
-from hrl4in_jax.rl.flat_agent import PolicyStep, policy_step
+from hrl4in_jax.rl.flat_agent import PolicyStep, policy_step, truncation_value
 from hrl4in_jax.rl.hl_entries import HLRecord, record_decision, record_reward
 from hrl4in_jax.rl.intrinsic import intrinsic_reward
 
@@ -169,11 +169,9 @@ def hrl_agent(setup: HRLSetup, greedy: bool = False) -> Agent:
             acted.ll_extra["subgoal_mask"],
             setup.intrinsic_scale,
         )
-        if setup.bootstrap_truncation:
-            no_reset = jnp.zeros_like(ended.done)
-            _, _, hl_final_value = setup.hl_model.apply(hl_params, m.hl_hidden, ended.obs, no_reset)
-        else:
-            hl_final_value = jnp.zeros_like(acted.hl.value)
+        hl_final_value = truncation_value(
+            setup.hl_model, hl_params, m.hl_hidden, ended, setup.bootstrap_truncation
+        )
         step = HRLStep(
             ll_extra=acted.ll_extra,
             hl=acted.hl,
