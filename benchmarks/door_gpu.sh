@@ -4,7 +4,9 @@
 # (carry .wheels). bench: benchmarks/door_training.py over DEPTHS × ENVS (the bare env and both
 # presets) into $OUT/bench.jsonl; learn: benchmarks/door_learning_check.py, the runs of RUNS
 # (';'-separated `PRESET` or `LABEL=PRESET FLAGS...`; door-ppo and door-hrl4in by default) side
-# by side for the time left, into $OUT/learning.jsonl.
+# by side for the time left, into $OUT/learning.jsonl; a second call on the same machine
+# continues them. eval: each run folder of the learning check on EPISODES (500) sampled and
+# greedy episodes, into $OUT/eval_<run>.json and $OUT/eval_<run>_greedy.json.
 set -u
 DEADLINE=${DEADLINE:-560}
 source benchmarks/gpu_setup.sh
@@ -25,7 +27,18 @@ for step in ${STEPS:-bench learn}; do
         --seconds $((left - 130)) --runs /tmp/door_check "${runs[@]}" \
         > "$OUT/learning.jsonl" 2> "$OUT/learning.err"
       ;;
+    eval)
+      for run in /tmp/door_check/*/; do
+        label=$(basename "$run")
+        for mode in sampled greedy; do
+          out="$OUT/eval_${label}$([ $mode = greedy ] && echo _greedy).json"
+          timeout -s TERM -k 20 $((DEADLINE - SECONDS - 20)) python -m hrl4in_jax.evaluate \
+            "$run" --episodes "${EPISODES:-500}" $([ $mode = greedy ] && echo --greedy) \
+            --out "$out" 2>> "$OUT/eval.err" | tail -n 3
+        done
+      done
+      ;;
   esac
   echo "$step: exit $? at $SECONDS s"
 done
-tail -n 12 "$OUT"/*.jsonl
+tail -n 12 "$OUT"/*.jsonl 2> /dev/null

@@ -5,9 +5,11 @@ What to look for is a first stage rising (`env/grasped`, the share of env steps 
 the handle; `env/reward_progress`; `env/door_open`), not success at this budget. Each run is
 `python -m hrl4in_jax.train PRESET [FLAGS]` in a child process; all start together and get
 SIGTERM after `--seconds` (each saves its last finished chunk and exits); run folders stay in
-`--runs`. Processes on one GPU take turns, so n runs each get about 1/n of it: give one run the
-budget, or several only to compare them at equal wall-clock (benchmarks/RESULTS.md). A run is a
-preset name, or `LABEL=PRESET FLAGS...` for a variant:
+`--runs`, and a run whose folder holds a run already continues it (`--resume`, its saved
+config), so the same command again continues every run. Processes on one GPU take turns, so n
+runs each get about 1/n of it: give one run the budget, or several only to compare them at
+equal wall-clock (benchmarks/RESULTS.md). A run is a preset name, or `LABEL=PRESET FLAGS...`
+for a variant:
 
     python benchmarks/door_learning_check.py --seconds 200 --runs /tmp/door_check \
         door-ppo door-hrl4in "freeze300=door-hrl4in --hrl.hl-freeze-updates 300"
@@ -58,11 +60,16 @@ def parse_run(spec: str) -> tuple[str, list[str]]:
 
 
 def start(words: list[str], run_dir: Path, extra: list[str]) -> subprocess.Popen:
-    """Starts one trainer child, its output into `<run_dir>.log` (no pipe to fill)."""
-    args = [sys.executable, "-m", "hrl4in_jax.train", *words[:1], "--run-dir", str(run_dir)]
-    args += ["--progress", "lines", "--no-log-tensorboard", *words[1:], *extra]
+    """Starts one trainer child (a resume where `run_dir` holds a run), its output appended to
+    `<run_dir>.log` (no pipe to fill)."""
+    args = [sys.executable, "-m", "hrl4in_jax.train"]
+    if (run_dir / "config.yaml").exists():
+        args += ["--resume", str(run_dir), "--progress", "lines", "--no-log-tensorboard"]
+    else:
+        args += [*words[:1], "--run-dir", str(run_dir), "--progress", "lines"]
+        args += ["--no-log-tensorboard", *words[1:], *extra]
     run_dir.parent.mkdir(parents=True, exist_ok=True)
-    with open(f"{run_dir}.log", "w") as log:
+    with open(f"{run_dir}.log", "a") as log:
         return subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT)
 
 
