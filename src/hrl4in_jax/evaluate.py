@@ -44,7 +44,8 @@ class EvalArgs:
     seed_index: int | None = None
     """Evaluate only this seed of the run; default: all seeds at once."""
     checkpoint: str = "latest"
-    """Which checkpoint: latest, best (mean success, then return), or an update number."""
+    """Which checkpoint: latest, best (its chunk's success as a Wilson lower bound over the
+    chunk's episodes, then return), or an update number."""
     out: str = "eval.json"
     """Where to write the summaries (JSON)."""
     key: int = 0

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from hrl4in_jax.run.checkpoints import CheckpointError, Checkpoints
+from hrl4in_jax.run.checkpoints import CheckpointError, Checkpoints, score_of
 
 # orbax's async readers of a failed restore are collected later, with an ignored exception
 pytestmark = pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
@@ -35,6 +35,19 @@ def test_keeps_the_last_k_and_the_best_by_success_then_return(tmp_path):
     ckpt.close()
     reopened = Checkpoints(tmp_path / "ckpt", keep=2)
     assert reopened.best_step() == 3
+
+
+def test_a_perfect_chunk_of_few_episodes_ranks_below_a_near_perfect_one_of_many(tmp_path):
+    """The best is by the Wilson lower bound of the chunk's success: 2 of 2 episodes (0.34)
+    below 990 of 1000 (0.98); without an episode count a success counts as it is."""
+    assert score_of({"success": 1.0, "return": 0.0, "episodes": 2.0})[0] < 0.35
+    assert score_of({"success": 0.7, "return": 0.0}) == (0.7, 0.0)
+    ckpt = Checkpoints(tmp_path / "ckpt", keep=1)
+    for step, (success, episodes) in enumerate([(0.99, 1000.0), (1.0, 2.0), (0.5, 10.0)], 1):
+        ckpt.save(step, state(step), success, 0.0, episodes)
+    ckpt.wait()
+    assert ckpt.best_step() == 1 and ckpt.steps() == [1, 3]
+    ckpt.close()
 
 
 def test_restores_exactly(tmp_path):

@@ -6,6 +6,7 @@ and a summary over an env's fixed starts (the toy's 5184); `evaluate_learned` fo
 any env. Env-specific summaries and figures come from the env registry.
 """
 
+from hrl4in_jax.binomial import wilson_interval
 from hrl4in_jax.eval.batch import (
     evaluate_all_starts,
     evaluate_learned,
@@ -18,7 +19,7 @@ from hrl4in_jax.eval.batch import (
 from hrl4in_jax.eval.episodes import run_episodes
 from hrl4in_jax.eval.policies import callable_policy, learned_policy, policy_params
 from hrl4in_jax.eval.run_loading import LoadedRun, RunFolderError, load_run
-from hrl4in_jax.eval.summary import summarize, wilson_interval
+from hrl4in_jax.eval.summary import summarize
 from hrl4in_jax.learners.api import EvalPolicy
 
 __all__ = [

@@ -51,7 +51,7 @@ def _quiet_orbax():
 
 
 def load_run(run_dir: str | Path, checkpoint: str | int = "latest") -> LoadedRun:
-    """The run's config and its `latest`, `best` (mean success, then return) or given-update
+    """The run's config and its `latest`, `best` (`run.checkpoints.score_of`) or given-update
     checkpoint, restored read-only."""
     folder = RunFolder(run_dir)
     if not folder.path.is_dir():

@@ -22,19 +22,9 @@ from typing import Any
 
 import numpy as np
 
-Z_95 = 1.959963984540054  # the standard normal's 97.5 % quantile
+from hrl4in_jax.binomial import wilson_interval
+
 FULL_BODY_ENERGY = 2.0  # the paper's symbolic energy of a step with base and arm
-
-
-def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
-    """The Wilson score interval of a binomial proportion (0, 1 for n = 0)."""
-    if n == 0:
-        return 0.0, 1.0
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def _ratio(num: float, den: float) -> float:

@@ -2,7 +2,7 @@
 
 Each checkpoint is written to a temporary folder and renamed when complete (orbax's atomic save),
 so an interrupted save never replaces a good checkpoint. The last `keep` checkpoints are kept,
-plus the best one by (mean success, mean return) over seeds. Zero-size arrays (e.g. MJX data of
+plus the best one by success, then return (`score_of`). Zero-size arrays (e.g. MJX data of
 a model without actuator activations), which orbax cannot write, are saved as empty nodes and
 restored as zeros of their shape.
 """
@@ -18,14 +18,21 @@ import jax.numpy as jnp
 import orbax.checkpoint as ocp
 from orbax.checkpoint.checkpoint_managers import AnyPreservationPolicy, BestN, LatestN
 
+from hrl4in_jax.binomial import wilson_interval
+
 
 class CheckpointError(ValueError):
     """A checkpoint is missing, unreadable or does not fit this config's train state."""
 
 
 def score_of(metrics: dict[str, float]) -> tuple[float, float]:
-    """Ranking key of a checkpoint: mean success first, then mean return; higher is better."""
-    return metrics["success"], metrics["return"]
+    """Ranking key of a checkpoint, higher is better: the Wilson lower bound of its chunk's mean
+    success over the chunk's episodes (so 2 successes of 2 episodes, 0.34, rank below 990 of
+    1000), then mean return. Without an episode count the success counts as it is."""
+    success, episodes = metrics["success"], metrics.get("episodes", math.inf)
+    if math.isfinite(success) and math.isfinite(episodes):
+        success = wilson_interval(success * episodes, episodes)[0]
+    return success, metrics["return"]
 
 
 class Checkpoints:
@@ -65,9 +72,19 @@ class Checkpoints:
     def best_step(self) -> int | None:
         return self._manager.best_step()
 
-    def save(self, step: int, train_state: Any, success: float, ret: float) -> None:
-        """Starts an asynchronous save of `train_state` as update `step`, ranked by its scores."""
+    def save(
+        self,
+        step: int,
+        train_state: Any,
+        success: float,
+        ret: float,
+        episodes: float = math.inf,
+    ) -> None:
+        """Starts an asynchronous save of `train_state` as update `step`, ranked by `score_of`
+        of its chunk's mean success and return and the `episodes` behind them."""
         scores = {"success": _finite_or_worst(success), "return": _finite_or_worst(ret)}
+        if math.isfinite(episodes):
+            scores["episodes"] = float(episodes)
         saved = jax.tree.map(lambda x: None if _empty(x) else x, train_state)
         self._manager.save(step, args=ocp.args.StandardSave(saved), metrics=scores)
 

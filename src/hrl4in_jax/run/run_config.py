@@ -84,7 +84,8 @@ class RunConfig:
     checkpoint_every: int = 10
     """Save a checkpoint every this many chunks (and always at the end)."""
     keep_checkpoints: int = 3
-    """Keep the last this many checkpoints, plus the best (mean success, then return)."""
+    """Keep the last this many checkpoints, plus the best (its chunk's success as a Wilson lower
+    bound over the chunk's episodes, then return)."""
     stop_after_updates: int | None = None
     """End this invocation after this many more updates, with a checkpoint (for time-boxed jobs)."""
     log_tensorboard: bool = True

@@ -219,9 +219,9 @@ def _save(
     checkpoints: Checkpoints, step: int, states: Any, record: dict | None, pending: int | None
 ) -> None:
     """Starts saving `step`; orbax raises here what failed in the save still `pending`."""
-    ret, success, _ = _scores(record)
+    ret, success, episodes = _scores(record)
     try:
-        checkpoints.save(step, states, success, ret)
+        checkpoints.save(step, states, success, ret, episodes)
     except Exception as e:  # orbax and tensorstore raise many types for a failed write
         raise WriteError(checkpoint_what(e, checkpoints.directory, pending or step), e) from e
 
