@@ -4,9 +4,12 @@
 # (carry .wheels). bench: benchmarks/door_training.py over DEPTHS × ENVS (the bare env and both
 # presets) into $OUT/bench.jsonl; learn: benchmarks/door_learning_check.py, the runs of RUNS
 # (';'-separated `PRESET` or `LABEL=PRESET FLAGS...`; door-ppo and door-hrl4in by default) side
-# by side for the time left, into $OUT/learning.jsonl; a second call on the same machine
-# continues them. eval: each run folder of the learning check on EPISODES (500) sampled and
-# greedy episodes, into $OUT/eval_<run>.json and $OUT/eval_<run>_greedy.json.
+# by side for the time left, into $OUT/learning.jsonl, their folders in runs/door_check; a second
+# call continues them: on the same machine, or on a new one after `cat check_<run>.tgz* | tar xz`
+# here with runs/door_check carried beside .wheels (each unfinished run comes back as
+# $OUT/check_<run>.tgz[.partN], its latest checkpoint only; one GRU-512 run fits the carry, two do
+# not). eval: each run folder of the learning check on EPISODES (500) sampled and greedy
+# episodes, into $OUT/eval_<run>.json and $OUT/eval_<run>_greedy.json.
 set -u
 DEADLINE=${DEADLINE:-560}
 source benchmarks/gpu_setup.sh
@@ -24,11 +27,14 @@ for step in ${STEPS:-bench learn}; do
       # the check itself waits up to 120 s after its SIGTERMs for each run's last chunk
       IFS=';' read -r -a runs <<< "${RUNS:-door-ppo;door-hrl4in}"
       timeout -s TERM -k 20 "$left" python benchmarks/door_learning_check.py \
-        --seconds $((left - 130)) --runs /tmp/door_check "${runs[@]}" \
+        --seconds $((left - 130)) --runs runs/door_check "${runs[@]}" \
         > "$OUT/learning.jsonl" 2> "$OUT/learning.err"
+      for run in runs/door_check/*/; do
+        grep -qs '"complete"' "$run/summary.json" || return_run "$run" "check_$(basename "$run")"
+      done
       ;;
     eval)
-      for run in /tmp/door_check/*/; do
+      for run in runs/door_check/*/; do
         label=$(basename "$run")
         for mode in sampled greedy; do
           out="$OUT/eval_${label}$([ $mode = greedy ] && echo _greedy).json"

@@ -22,14 +22,4 @@ export XLA_PYTHON_CLIENT_PREALLOCATE=false  # allocate what a run needs, not 75 
 python -c "import jax, sys; print('python', sys.version.split()[0], 'jax', jax.__version__, jax.devices())" 2>&1 | tee -a "$OUT/setup.log"
 nvidia-smi --query-gpu=name,memory.total --format=csv,noheader 2>&1 | tee -a "$OUT/setup.log"
 
-# return_unfinished_units RUNS: each unfinished unit folder RUNS/<row>/<unit>/ of a reproduction
-# as $OUT/runs_<row>_<unit>.tgz, when under the 16 MiB a returned file may have.
-return_unfinished_units() {
-  local unit name
-  for unit in "$1"/*/*/; do
-    [ -f "$unit/summary.json" ] && grep -q '"complete"' "$unit/summary.json" && continue
-    name="runs_$(basename "$(dirname "$unit")")_$(basename "$unit").tgz"
-    tar czf "$OUT/$name" "$unit"
-    [ "$(stat -c %s "$OUT/$name")" -lt 16000000 ] || { rm "$OUT/$name"; echo "$unit: too big to return"; }
-  done
-}
+source "$(dirname "${BASH_SOURCE[0]}")/return_runs.sh"  # return_run, return_unfinished_units

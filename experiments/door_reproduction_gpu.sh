@@ -4,11 +4,13 @@
 # (carry .wheels, and runs/door_gpu to resume). ROWS are experiments/door_reproduction.py's row
 # names. SIGTERM makes the trainer stop after its chunk with a checkpoint. What comes back:
 # $OUT/results.tgz (the evaluated units and their figures, untar at the repository root; the
-# table is made from them with --report-only) and, per unfinished unit, its run folder as
-# $OUT/runs_<row>_<unit>.tgz when under 16 MiB. GRU-512 units are larger (a door-hrl4in
-# checkpoint is 24 MB a seed), so a unit that needs more than one call (one seed of 50M env steps
-# at 4096 envs takes about 10 minutes on an H100 or H200) continues only on the same machine: make
-# the next call while it is still held, and runs/door_gpu is still there.
+# table is made from them with --report-only) and, per unfinished unit, its run folder with its
+# latest checkpoint as $OUT/runs_<row>_<unit>.tgz, split into .tgz.part0, part1, ... over 16 MiB
+# (benchmarks/gpu_setup.sh, return_run). A unit needs more than one call (one seed of 50M env steps
+# at 4096 envs takes about 10 minutes on an H100 or H200): the next call on the same machine finds
+# runs/door_gpu still there; on a new one, `cat runs_<row>_<unit>.tgz* | tar xz` here first and
+# carry runs/door_gpu. A door-hrl4in checkpoint is 24 MB a seed, so with .wheels (36 MB) a unit of
+# one seed fits the 64 MiB a call carries (NUM_SEEDS=1), more do not.
 set -u
 DEADLINE=${DEADLINE:-570}
 source benchmarks/gpu_setup.sh

@@ -4,9 +4,9 @@
 # (carry .wheels, and runs/toy_gpu to resume). ROWS are experiments/toy_reproduction.py's row
 # names. SIGTERM makes the trainer stop after its chunk with a checkpoint. What comes back:
 # $OUT/evals.tgz (the evaluated units, untar at the repository root; the table is made from
-# them with --report-only) and, per unfinished unit, its run folder as
-# $OUT/runs_<row>_<unit>.tgz when under 16 MiB (GRU-512 rows are larger: give such a unit few
-# enough seeds to finish in one call).
+# them with --report-only) and, per unfinished unit, its run folder with its latest checkpoint as
+# $OUT/runs_<row>_<unit>.tgz (split into .tgz.part0, ... over 16 MiB: `cat runs_*.tgz* | tar xz`
+# here, then carry runs/toy_gpu; benchmarks/gpu_setup.sh, return_run).
 set -u
 DEADLINE=${DEADLINE:-570}
 source benchmarks/gpu_setup.sh
