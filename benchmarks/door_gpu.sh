@@ -22,6 +22,7 @@ for step in ${STEPS:-bench learn}; do
       (cd benchmarks && timeout -s TERM -k 20 "$left" python door_training.py \
         --depths ${DEPTHS:-16} --envs ${ENVS:-4096} --min-seconds "${MIN_SECONDS:-3}" \
         ${BENCH_FLAGS:-}) > "$OUT/bench.jsonl" 2> "$OUT/bench.err"
+      rc=$?
       ;;
     learn)
       # the check itself waits up to 120 s after its SIGTERMs for each run's last chunk
@@ -29,6 +30,7 @@ for step in ${STEPS:-bench learn}; do
       timeout -s TERM -k 20 "$left" python benchmarks/door_learning_check.py \
         --seconds $((left - 130)) --runs runs/door_check "${runs[@]}" \
         > "$OUT/learning.jsonl" 2> "$OUT/learning.err"
+      rc=$?
       for run in runs/door_check/*/; do
         grep -qs '"complete"' "$run/summary.json" || return_run "$run" "check_$(basename "$run")"
       done
@@ -41,10 +43,11 @@ for step in ${STEPS:-bench learn}; do
           timeout -s TERM -k 20 $((DEADLINE - SECONDS - 20)) python -m hrl4in_jax.evaluate \
             "$run" --episodes "${EPISODES:-500}" $([ $mode = greedy ] && echo --greedy) \
             --out "$out" 2>> "$OUT/eval.err" | tail -n 3
+          rc=${PIPESTATUS[0]}
         done
       done
       ;;
   esac
-  echo "$step: exit $? at $SECONDS s"
+  echo "$step: exit ${rc:-?} at $SECONDS s"
 done
 tail -n 12 "$OUT"/*.jsonl 2> /dev/null
