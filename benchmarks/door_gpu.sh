@@ -32,7 +32,7 @@ for step in ${STEPS:-bench learn}; do
         > "$OUT/learning.jsonl" 2> "$OUT/learning.err"
       rc=$?
       for run in runs/door_check/*/; do
-        grep -qs '"complete"' "$run/summary.json" || return_run "$run" "check_$(basename "$run")"
+        run_complete "$run" || return_run "$run" "check_$(basename "$run")"
       done
       ;;
     eval)

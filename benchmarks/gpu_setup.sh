@@ -22,4 +22,4 @@ export XLA_PYTHON_CLIENT_PREALLOCATE=false  # allocate what a run needs, not 75 
 python -c "import jax, sys; print('python', sys.version.split()[0], 'jax', jax.__version__, jax.devices())" 2>&1 | tee -a "$OUT/setup.log"
 nvidia-smi --query-gpu=name,memory.total --format=csv,noheader 2>&1 | tee -a "$OUT/setup.log"
 
-source "$(dirname "${BASH_SOURCE[0]}")/return_runs.sh"  # return_run, return_unfinished_units
+source "$(dirname "${BASH_SOURCE[0]}")/return_runs.sh"  # return_run, run_complete, return_unfinished_units

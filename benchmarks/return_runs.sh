@@ -20,12 +20,17 @@ return_run() {
   fi
 }
 
+# run_complete FOLDER: whether the run in FOLDER finished (its summary says "complete").
+run_complete() {
+  grep -qs '"complete"' "$1/summary.json"
+}
+
 # return_unfinished_units RUNS: each unfinished unit folder RUNS/<row>/<unit>/ of a reproduction
 # through return_run, as runs_<row>_<unit>.
 return_unfinished_units() {
   local unit
   for unit in "$1"/*/*/; do
-    [ -f "$unit/summary.json" ] && grep -q '"complete"' "$unit/summary.json" && continue
+    run_complete "$unit" && continue
     return_run "$unit" "runs_$(basename "$(dirname "$unit")")_$(basename "$unit")"
   done
 }
