@@ -46,7 +46,7 @@ RESULTS = Path(__file__).resolve().parent / "results" / "door"
 SCATTER_EPISODES = 100
 
 ROWS = {
-    "hrl4in": Row("HRL4IN", "door-hrl4in", (), "the authors' door script, 4096 envs × 128"),
+    "hrl4in": Row("HRL4IN", "door-hrl4in", (), "the authors' door script; 4096 envs, HL lr 1e-4"),
     "ppo": Row("flat PPO", "door-ppo", (), "the paper table; door-hrl4in's reward and env steps"),
     "no-selector": Row("HRL4IN", "door-hrl4in-no-selector", (), "always base+arm"),
     "no-energy": Row("HRL4IN", "door-hrl4in-no-energy", (), "r_energy weight 0"),

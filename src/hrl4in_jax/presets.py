@@ -182,7 +182,10 @@ _DOOR_BUDGET = dict(num_envs=4096, num_steps=128, total_env_steps=50_000_000, ch
 _DOOR_MINIBATCHES = 32
 
 # The authors' door (Gibson) script, its LL/HL settings and terminal time limit, with the batch
-# above instead of their 1 env × 1024 steps in 1 minibatch.
+# above instead of their 1 env × 1024 steps in 1 minibatch, and the HL's lr 1e-4 (theirs 1e-5):
+# the batch gives the HL 16× fewer Adam steps over 50M env steps (12,160 against ≈ 195k), and at
+# 1e-5 its subgoal std can move by ≤ 0.06 of 0.6 m; in one-seed checks at 4096 envs HRL4IN reached
+# 0.42 success at 50M with 1e-4 against 0.034 with 1e-5 (benchmarks/RESULTS.md, door training).
 _DOOR_HRL4IN = TrainConfig(
     algo="hrl4in",
     env=EnvConfig(name="door", timeout_terminal=True, door=DoorConfig()),
@@ -192,7 +195,7 @@ _DOOR_HRL4IN = TrainConfig(
     ),
     hrl=HRLConfig(
         hl=PPOConfig(
-            lr=1e-5, gamma=0.99, clip_eps=0.1, ent_coef=0.01, num_minibatches=_DOOR_MINIBATCHES
+            lr=1e-4, gamma=0.99, clip_eps=0.1, ent_coef=0.01, num_minibatches=_DOOR_MINIBATCHES
         ),
         intrinsic="paper",
         intrinsic_scale=30.0,
@@ -211,7 +214,7 @@ def _door_ablation(**door_fields) -> TrainConfig:
 
 DOOR_PRESETS: dict[str, Preset] = {
     "door-hrl4in": Preset(
-        "HRL4IN on the door env, the authors' door script with 4096 envs × 128 (50M steps)",
+        "HRL4IN on the door env, the authors' door script, 4096 envs × 128, HL lr 1e-4 (50M steps)",
         _DOOR_HRL4IN,
     ),
     # The paper's flat baseline: its table's PPO (no run script was released) with the same
