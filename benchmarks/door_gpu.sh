@@ -7,8 +7,9 @@
 # by side for the time left, into $OUT/learning.jsonl, their folders in runs/door_check; a second
 # call continues them: on the same machine, or on a new one after `cat check_<run>.tgz* | tar xz`
 # here with runs/door_check carried beside .wheels (each unfinished run comes back as
-# $OUT/check_<run>.tgz[.partN], its latest checkpoint only; one GRU-512 run fits the carry, two do
-# not). eval: each run folder of the learning check on EPISODES (500) sampled and greedy
+# $OUT/check_<run>.tgz[.partN], its latest checkpoint only, where it fits a carry: at the
+# presets' 4096 envs none does, a door-hrl4in checkpoint being about 84 MB compressed, so such a
+# run continues only on the machine that holds it). eval: each run folder of the learning check on EPISODES (500) sampled and greedy
 # episodes, into $OUT/eval_<run>.json and $OUT/eval_<run>_greedy.json.
 set -u
 DEADLINE=${DEADLINE:-560}

@@ -6,11 +6,13 @@
 # $OUT/results.tgz (the evaluated units and their figures, untar at the repository root; the
 # table is made from them with --report-only) and, per unfinished unit, its run folder with its
 # latest checkpoint as $OUT/runs_<row>_<unit>.tgz, split into .tgz.part0, part1, ... over 16 MiB
-# (benchmarks/gpu_setup.sh, return_run). A unit needs more than one call (one seed of 50M env steps
-# at 4096 envs takes about 10 minutes on an H100 or H200): the next call on the same machine finds
-# runs/door_gpu still there; on a new one, `cat runs_<row>_<unit>.tgz* | tar xz` here first and
-# carry runs/door_gpu. A door-hrl4in checkpoint is 24 MB a seed, so with .wheels (36 MB) a unit of
-# one seed fits the 64 MiB a call carries (NUM_SEEDS=1), more do not.
+# (benchmarks/gpu_setup.sh, return_run) where it fits a carry beside .wheels. A unit needs more than
+# one call (one seed of 50M env steps at 4096 envs takes about 11 minutes on an H100): the next
+# call on the same machine finds runs/door_gpu still there; on a new one, `cat
+# runs_<row>_<unit>.tgz* | tar xz` here first and carry runs/door_gpu. At the presets' 4096 envs a
+# seed's checkpoint (about 84 MB compressed for door-hrl4in, most of it the MJX env states and
+# both levels' Adam moments) is over what a call carries, so a door unit is not returned and must
+# finish on the machine that holds it: run NUM_SEEDS=1 units in calls chained on one machine.
 set -u
 DEADLINE=${DEADLINE:-570}
 source benchmarks/gpu_setup.sh

@@ -37,3 +37,19 @@ def test_an_unfinished_unit_comes_back_in_parts_with_its_latest_checkpoint(tmp_p
     assert sorted(p.name for p in (got / "checkpoints").iterdir()) == ["10"]
     assert (got / "checkpoints" / "10" / "state").read_bytes() == latest
     assert (got / "config.json").exists()
+
+
+def test_a_run_too_large_to_carry_back_is_named_and_not_returned(tmp_path):
+    unit = tmp_path / "runs" / "door_check" / "big"
+    (unit / "checkpoints" / "60").mkdir(parents=True)
+    (unit / "checkpoints" / "60" / "state").write_bytes(os.urandom(3_000_000))
+    out = tmp_path / "out"
+    out.mkdir()
+    command = f'source "{SCRIPT}" && return_run runs/door_check/big check_big'
+    env = dict(os.environ, OUT=str(out), RETURN_LIMIT="2000000")
+    done = subprocess.run(
+        ["bash", "-c", command], cwd=tmp_path, env=env, check=True, capture_output=True, text=True
+    )
+    assert list(out.iterdir()) == []
+    assert "runs/door_check/big not returned" in done.stderr
+    assert "over the 2000000" in done.stderr
