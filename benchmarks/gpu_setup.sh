@@ -19,6 +19,10 @@ cp -r envs "$target/hrl4in_jax/envs"
 cp -r mjcf "$target/hrl4in_jax/mjcf"
 export PYTHONPATH="$target${PYTHONPATH:+:$PYTHONPATH}"
 export XLA_PYTHON_CLIENT_PREALLOCATE=false  # allocate what a run needs, not 75 % up front
+# Compiled programs persist in .jax_cache (ignored, so kept between calls on one held machine), so
+# a resumed run need not compile again (a door-hrl4in update takes about 65 s); a cached program
+# is the executable compiled before, so its numbers are the same.
+export JAX_COMPILATION_CACHE_DIR="$PWD/.jax_cache"
 python -c "import jax, sys; print('python', sys.version.split()[0], 'jax', jax.__version__, jax.devices())" 2>&1 | tee -a "$OUT/setup.log"
 nvidia-smi --query-gpu=name,memory.total --format=csv,noheader 2>&1 | tee -a "$OUT/setup.log"
 
