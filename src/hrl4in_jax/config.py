@@ -26,6 +26,8 @@ class EnvConfig:
     name: Literal["toy", "door", "point"] = "toy"
     timeout_terminal: bool = False
     """Treat the time limit as terminal (the authors' code) instead of bootstrapping on it."""
+    stagger_starts: bool = False
+    """Begin each env's first episode at a random step of its time limit, spreading the limits."""
     toy: ToyConfig = ToyConfig()
     door: DoorConfig = DoorConfig()
     point: PointConfig = PointConfig()

@@ -12,7 +12,8 @@ from hrl4in_jax.envs.door.config import DoorConfig
 from hrl4in_jax.envs.toy import ToyEnv
 from hrl4in_jax.envs.toy.config import ToyConfig
 from hrl4in_jax.envs.toy.nearby import NearbyToyEnv, nearby_start_table
-from hrl4in_jax.learners.env_factory import action_head, make_env
+from hrl4in_jax.learners.env_factory import action_head, make_env, reset_envs
+from hrl4in_jax.learners.registry import make_learner
 from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead
 
 
@@ -102,3 +103,52 @@ def test_the_chosen_envs_section_is_validated(env, message):
 
 def test_only_the_chosen_envs_section_counts():
     TrainConfig(env=EnvConfig(name="door", toy=ToyConfig(start_radius=-1))).validate()
+
+
+def _first_done_steps(config: EnvConfig, num_envs: int, steps: int) -> np.ndarray:
+    """The step (1-based) at which each env's first episode ended under a no-op action."""
+    env = make_env(config)
+    states = reset_envs(env, config, jax.random.PRNGKey(3), num_envs)
+    action = np.zeros((num_envs, *env.action_spec.shape), env.action_spec.dtype)
+    step = jax.jit(jax.vmap(env.step))
+    first = np.zeros(num_envs, int)
+    for t in range(1, steps + 1):
+        states = step(states, action)
+        done = np.asarray(states.done)
+        first[(first == 0) & done] = t
+    return first
+
+
+def test_staggered_starts_spread_the_first_time_limits_over_the_episode():
+    config = EnvConfig(toy=ToyConfig(max_steps=20))
+    together = _first_done_steps(config, 64, 20)
+    staggered = _first_done_steps(dataclasses.replace(config, stagger_starts=True), 64, 20)
+    assert set(together) == {20}  # a no-op never succeeds: every episode ends at the limit
+    assert staggered.min() >= 1 and staggered.max() == 20 and len(set(staggered)) >= 10
+
+
+def test_staggered_starts_change_only_the_step_counters():
+    config = EnvConfig(toy=ToyConfig(max_steps=20))
+    env = make_env(config)
+    key = jax.random.PRNGKey(3)
+    plain = reset_envs(env, config, key, 16)
+    staggered = reset_envs(env, dataclasses.replace(config, stagger_starts=True), key, 16)
+    counts = np.asarray(staggered.env_state.step_count)
+    assert (
+        np.all((counts >= 0) & (counts < 20)) and np.asarray(plain.env_state.step_count).max() == 0
+    )
+    same = staggered.replace(
+        env_state=staggered.env_state.replace(step_count=plain.env_state.step_count)
+    )
+    for a, b in zip(jax.tree.leaves(same), jax.tree.leaves(plain), strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "hrl4in"])
+def test_the_learners_start_their_envs_through_the_stagger(algo):
+    env = EnvConfig(toy=ToyConfig(max_steps=50), stagger_starts=True)
+    network = NetworkConfig(hidden_size=8, gru_size=8, conv_features=(4, 4, 4))
+    config = TrainConfig(algo=algo, env=env, network=network, num_envs=8, num_steps=4)
+    state = jax.jit(make_learner(config).init)(jax.random.PRNGKey(0))
+    env_state = state.env_state if algo == "ppo" else state.carry.env_state
+    assert np.asarray(env_state.env_state.step_count).max() > 0

@@ -9,11 +9,12 @@ door reset costs about a step); the action head follows the env's action spec
 from __future__ import annotations
 
 import flax.linen as nn
+import jax
 import numpy as np
 
 from hrl4in_jax.config import EnvConfig, NetworkConfig
 from hrl4in_jax.envs import AutoReset, Box, Env, EpisodeStats, MultiDiscrete, registry
-from hrl4in_jax.envs.core import ActionSpec
+from hrl4in_jax.envs.core import ActionSpec, State
 from hrl4in_jax.nn.actor_critic import ActorCritic, conv_output_side
 from hrl4in_jax.nn.heads import GaussianHead, MultiDiscreteHead
 
@@ -22,6 +23,21 @@ def make_env(config: EnvConfig) -> Env:
     """The unbatched env named by `config`, wrapped for learners (auto-reset, episode stats)."""
     entry = registry.entry(config.name)
     return EpisodeStats(AutoReset(entry.make(config.options), cached=entry.cached_reset))
+
+
+def reset_envs(env: Env, config: EnvConfig, key: jax.Array, num_envs: int) -> State:
+    """`num_envs` starts of `env` (batched) from `key`. With `config.stagger_starts` each env's
+    step counter starts at a uniform random step in [0, max_steps), so the first episodes end at
+    spread-out steps instead of all on one (a learner's envs start together)."""
+    states = jax.vmap(env.reset)(jax.random.split(key, num_envs))
+    if not config.stagger_starts:
+        return states
+    inner = states.env_state
+    if not hasattr(inner, "step_count"):
+        raise ValueError(f"env.stagger_starts: env {config.name!r} has no step counter to stagger")
+    count = inner.step_count  # [num_envs]
+    offset = jax.random.randint(jax.random.fold_in(key, 1), count.shape, 0, config.max_steps)
+    return states.replace(env_state=inner.replace(step_count=count + offset.astype(count.dtype)))
 
 
 def action_head(spec: ActionSpec, config: NetworkConfig) -> nn.Module:

@@ -21,7 +21,7 @@ from flax import struct
 from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.envs.goal_space import GoalSpace
 from hrl4in_jax.learners.api import EvalPolicy, Learner, Metrics, env_batched_fields
-from hrl4in_jax.learners.env_factory import make_env
+from hrl4in_jax.learners.env_factory import make_env, reset_envs
 from hrl4in_jax.learners.metrics import all_finite, episode_metrics
 from hrl4in_jax.learners.registry import LearnerEntry
 from hrl4in_jax.nn.goal_mlp import BoundedCritic, GoalActor
@@ -126,7 +126,7 @@ def learner(config: TrainConfig) -> Learner:
 
     def init(key: jax.Array) -> HACTrainState:
         key, env_key, low_key, high_key = jax.random.split(key, 4)
-        env_state = jax.vmap(setup.env.reset)(jax.random.split(env_key, num_envs))
+        env_state = reset_envs(setup.env, config.env, env_key, num_envs)
         obs = jax.tree.map(lambda x: x[0], env_state.obs)
         space = setup.space
         s, goal, subgoal = space.state(obs), space.goal(obs), space.achieved_subgoal(obs)

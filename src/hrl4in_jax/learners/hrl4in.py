@@ -19,7 +19,13 @@ from flax import struct
 from hrl4in_jax.config import TrainConfig
 from hrl4in_jax.envs.core import SubgoalSpace
 from hrl4in_jax.learners.api import EvalPolicy, Learner, Metrics, agent_policy, env_batched_fields
-from hrl4in_jax.learners.env_factory import actor_critic, check_encoder, make_env, make_network
+from hrl4in_jax.learners.env_factory import (
+    actor_critic,
+    check_encoder,
+    make_env,
+    make_network,
+    reset_envs,
+)
 from hrl4in_jax.learners.metrics import all_finite, episode_metrics
 from hrl4in_jax.learners.registry import LearnerEntry
 from hrl4in_jax.nn.actor_critic import ActorCritic
@@ -106,7 +112,7 @@ def learner(config: TrainConfig) -> Learner:
 
     def init(key: jax.Array) -> HRLTrainState:
         key, env_key, hl_key, ll_key, sample_key = jax.random.split(key, 5)
-        env_state = jax.vmap(env.reset)(jax.random.split(env_key, num_envs))
+        env_state = reset_envs(env, config.env, env_key, num_envs)
         hidden = setup.ll_model.initial_hidden(num_envs)
         start = jnp.ones((num_envs,), bool)
         options = opts.no_options(num_envs, space.dim)

@@ -24,7 +24,7 @@ from hrl4in_jax.learners.api import (
     run_updates,
     whole_body_info,
 )
-from hrl4in_jax.learners.env_factory import check_encoder, make_env, make_network
+from hrl4in_jax.learners.env_factory import check_encoder, make_env, make_network, reset_envs
 from hrl4in_jax.learners.metrics import all_finite, episode_metrics
 from hrl4in_jax.learners.registry import LearnerEntry
 from hrl4in_jax.rl.flat_agent import FlatMemory, flat_agent
@@ -61,7 +61,7 @@ def learner(config: TrainConfig) -> Learner:
 
     def init(key: jax.Array) -> PPOTrainState:
         key, env_key, param_key = jax.random.split(key, 3)
-        env_state = jax.vmap(env.reset)(jax.random.split(env_key, num_envs))
+        env_state = reset_envs(env, config.env, env_key, num_envs)
         start = jnp.ones((num_envs,), bool)
         params = model.init(param_key, model.initial_hidden(num_envs), env_state.obs, start)
         memory = agent.init(params, env_state.obs)
