@@ -6,7 +6,10 @@
 # $OUT/evals.tgz (the evaluated units, untar at the repository root; the table is made from
 # them with --report-only) and, per unfinished unit, its run folder with its latest checkpoint as
 # $OUT/runs_<row>_<unit>.tgz (split into .tgz.part0, ... over 16 MiB: `cat runs_*.tgz* | tar xz`
-# here, then carry runs/toy_gpu; benchmarks/gpu_setup.sh, return_run).
+# here, then carry runs/toy_gpu; benchmarks/gpu_setup.sh, return_run) where it fits a carry
+# beside .wheels (about 26 MB): a toy-hrl4in seed's train state is 30 MB raw (GRU 512 at both
+# levels with their Adam moments), so a unit of its 7 seeds comes back only finished and must
+# otherwise finish on the machine that holds it, in calls chained there.
 set -u
 DEADLINE=${DEADLINE:-570}
 source benchmarks/gpu_setup.sh
