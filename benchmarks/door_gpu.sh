@@ -9,8 +9,9 @@
 # here with runs/door_check carried beside .wheels (each unfinished run comes back as
 # $OUT/check_<run>.tgz[.partN], its latest checkpoint only, where it fits a carry: at the
 # presets' 4096 envs none does, a door-hrl4in checkpoint being about 84 MB compressed, so such a
-# run continues only on the machine that holds it). eval: each run folder of the learning check on EPISODES (500) sampled and greedy
-# episodes, into $OUT/eval_<run>.json and $OUT/eval_<run>_greedy.json.
+# run continues only on the machine that holds it). eval: each run folder of the learning check
+# on EPISODES (500) sampled and greedy episodes, into $OUT/eval_<run>.json and
+# $OUT/eval_<run>_greedy.json.
 set -u
 DEADLINE=${DEADLINE:-560}
 source benchmarks/gpu_setup.sh
