@@ -11,7 +11,8 @@
 # presets' 4096 envs none does, a door-hrl4in checkpoint being about 84 MB compressed, so such a
 # run continues only on the machine that holds it). eval: each run folder of the learning check
 # on EPISODES (500) sampled and greedy episodes, into $OUT/eval_<run>.json and
-# $OUT/eval_<run>_greedy.json.
+# $OUT/eval_<run>_greedy.json, and its policy file (seed 0, about 13 MB for door-hrl4in, for
+# `hrl4in_jax.load_policy` here) into $OUT/policy_<run>.npz.
 set -u
 DEADLINE=${DEADLINE:-560}
 source benchmarks/gpu_setup.sh
@@ -42,9 +43,11 @@ for step in ${STEPS:-bench learn}; do
         label=$(basename "$run")
         for mode in sampled greedy; do
           out="$OUT/eval_${label}$([ $mode = greedy ] && echo _greedy).json"
+          # shellcheck disable=SC2046
           timeout -s TERM -k 20 $((DEADLINE - SECONDS - 20)) python -m hrl4in_jax.evaluate \
-            "$run" --episodes "${EPISODES:-500}" $([ $mode = greedy ] && echo --greedy) \
-            --out "$out" 2>> "$OUT/eval.err" | tail -n 3
+            "$run" --episodes "${EPISODES:-500}" --seed-index 0 --out "$out" \
+            $([ $mode = greedy ] && echo --greedy || echo --policy-out "$OUT/policy_$label.npz") \
+            2>> "$OUT/eval.err" | tail -n 3
           rc=${PIPESTATUS[0]}
         done
       done

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from toy_solver_policy import solver_policy
 
+import hrl4in_jax
 from hrl4in_jax import evaluate as cli
 from hrl4in_jax.config import EnvConfig, HRLConfig, NetworkConfig, PPOConfig, TrainConfig
 from hrl4in_jax.envs.toy import ToyEnv, make_state
@@ -30,7 +31,8 @@ from hrl4in_jax.eval import (
     take_seed,
     wilson_interval,
 )
-from hrl4in_jax.eval.batch import evaluate_run
+from hrl4in_jax.eval.batch import evaluate_run, evaluation_env
+from hrl4in_jax.eval.policies import policy_params
 from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.run.checkpoints import Checkpoints
 from hrl4in_jax.run.run_config import RunConfig
@@ -377,3 +379,41 @@ def test_a_failed_write_of_out_after_the_evaluation_is_one_line_with_the_table(
     assert "success [95% CI]" in captured.out
     assert captured.err.strip() == f"error: out: cannot write {out} (No space left on device)"
     assert not out.exists()
+
+
+def test_policy_out_writes_the_evaluated_seeds_policy_file(run_dir, loaded, tmp_path):
+    policy_out = tmp_path / "policy.npz"
+    args = [str(run_dir), "--episodes", "8", "--seed-index", "1", "--greedy"]
+    assert (
+        cli.main(args + ["--out", str(tmp_path / "e.json"), "--policy-out", str(policy_out)]) == 0
+    )
+    policy = hrl4in_jax.load_policy(policy_out)
+    assert policy.config == loaded.config
+    expected = policy_params(loaded.config, take_seed(loaded.train_state, 1))
+    other = policy_params(loaded.config, take_seed(loaded.train_state, 0))
+    jax.tree.map(np.testing.assert_array_equal, policy.params, expected)
+    assert not all(jax.tree.leaves(jax.tree.map(np.array_equal, policy.params, other)))
+    # saved greedy: it takes the modes, so two keys give the same actions
+    obs = jax.tree.map(lambda x: x[None], jax.jit(evaluation_env(loaded.config).reset)(
+        jax.random.PRNGKey(0)).obs)  # fmt: skip
+    carry = policy.initial_carry(1)
+    (a, _), (b, _) = (policy.act(obs, carry, jax.random.PRNGKey(k)) for k in (0, 1))
+    np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("case", ["several seeds", "the same path as out"])
+def test_a_policy_out_that_cannot_be_one_seeds_file_is_one_line_before_evaluating(
+    run_dir, tmp_path, case, monkeypatch, capsys
+):
+    monkeypatch.setattr(cli, "evaluate_run", _never_evaluated)
+    out = tmp_path / "e.json"
+    policy_out = out if case == "the same path as out" else tmp_path / "policy.npz"
+    assert cli.main([str(run_dir), "--out", str(out), "--policy-out", str(policy_out)]) == 2
+    err = capsys.readouterr().err.strip()
+    expected = {
+        "several seeds": "error: policy_out: the run has 2 seeds and a policy file holds one; "
+        "pass --seed-index",
+        "the same path as out": f"error: policy_out: {out} is also --out; pass another path",
+    }[case]
+    assert err == expected
+    assert not policy_out.exists()

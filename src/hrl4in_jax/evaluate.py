@@ -2,12 +2,14 @@
 
 Restores a run folder's latest (or best, or a given) checkpoint, evaluates every seed at once (or
 `--seed-index i`) in one jitted program, prints a table and writes the summaries to `--out`
-(default `eval.json` in the current directory: evaluation never writes into the run folder).
+(default `eval.json` in the current directory: evaluation never writes into the run folder);
+`--policy-out` also writes the evaluated seed's policy file (`hrl4in_jax.load_policy`).
 On the toy env the default is every one of the 5184 starts; elsewhere 100 random-start episodes.
-Bad input exits with code 2 and one line naming what is wrong: an `--out` that is one of a run
-folder's own files (its config, log, summary, lock, events or checkpoints) or that cannot be
-written (checked before evaluating), an evaluation that does not fit in memory. A write of
-`--out` that fails after the evaluation (a full disk) exits with 74, the table printed.
+Bad input exits with code 2 and one line naming what is wrong: an `--out` or `--policy-out`
+that is one of a run folder's own files (its config, log, summary, lock, events or checkpoints)
+or that cannot be written (checked before evaluating), a `--policy-out` of a run of several
+seeds without `--seed-index`, an evaluation that does not fit in memory. A write that fails
+after the evaluation (a full disk) exits with 74, the table printed.
 """
 
 from __future__ import annotations
@@ -24,8 +26,10 @@ import tyro
 
 from hrl4in_jax import xla_flags
 from hrl4in_jax.envs import registry
-from hrl4in_jax.eval.batch import evaluate_run
+from hrl4in_jax.eval.batch import evaluate_run, take_seed
+from hrl4in_jax.eval.policies import policy_params
 from hrl4in_jax.eval.run_loading import LoadedRun, load_run
+from hrl4in_jax.policy_file import save_policy
 from hrl4in_jax.run.cli_parse import parse_cli
 from hrl4in_jax.run.restore_echoes import drop_failed_restore_echoes
 from hrl4in_jax.run.run_folder import MANAGED_FILES, write_atomic
@@ -50,6 +54,10 @@ class EvalArgs:
     """Where to write the summaries (JSON)."""
     key: int = 0
     """Seed of the evaluation's own randomness (random starts, sampling)."""
+    policy_out: str | None = None
+    """Also write the evaluated seed's policy file here (an .npz for
+    `hrl4in_jax.load_policy`, acting greedily if --greedy); a run of several seeds needs
+    --seed-index."""
 
 
 def _json_ready(x: Any) -> Any:
@@ -116,31 +124,46 @@ def report(run: LoadedRun, args: EvalArgs, summaries: list[dict[str, Any]]) -> d
     }
 
 
-def check_out(out: Path) -> None:
-    """A one-line ValueError for an `--out` that would overwrite a run folder's own file, or
-    that cannot be written: it is tried (a temporary file beside it) before any evaluation."""
+def check_out(out: Path, field: str = "out") -> None:
+    """A one-line ValueError for an `--out` (or another output `field`) that would overwrite a
+    run folder's own file, or that cannot be written: it is tried (a temporary file beside it)
+    before any evaluation."""
     resolved = out.resolve()
     for folder in resolved.parents:
         if (folder / "config.yaml").is_file():  # a run folder
             managed = resolved.relative_to(folder).parts[0]
             if managed in MANAGED_FILES:
                 raise ValueError(
-                    f"out: {out} is {managed!r} of the run folder {folder}; evaluation writes "
-                    f"no run folder file, pass another --out"
+                    f"{field}: {out} is {managed!r} of the run folder {folder}; evaluation "
+                    f"writes no run folder file, pass another --{field.replace('_', '-')}"
                 )
             break
     if out.is_dir():
-        raise ValueError(f"out: {out} is a folder; expected a file to write the summaries to")
+        raise ValueError(f"{field}: {out} is a folder; expected a file to write to")
     existing = next(p for p in (out.parent, *out.parent.parents) if p.exists())
     if not existing.is_dir():
-        raise ValueError(f"out: cannot write {out} ({existing} is a file, not a folder)")
+        raise ValueError(f"{field}: cannot write {out} ({existing} is a file, not a folder)")
     probe = out.with_name(out.name + ".tmp")
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         probe.write_text("")
         probe.unlink()
     except OSError as e:
-        raise ValueError(f"out: cannot write {out} ({e.strerror or type(e).__name__})") from None
+        raise ValueError(
+            f"{field}: cannot write {out} ({e.strerror or type(e).__name__})"
+        ) from None
+
+
+def policy_seed(run: LoadedRun, args: EvalArgs) -> int:
+    """The seed index whose policy `--policy-out` writes: `--seed-index`, or a run's only seed."""
+    if args.seed_index is not None:
+        return args.seed_index
+    if run.config.num_seeds != 1:
+        raise ValueError(
+            f"policy_out: the run has {run.config.num_seeds} seeds and a policy file holds one; "
+            f"pass --seed-index"
+        )
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -152,8 +175,14 @@ def main(argv: list[str] | None = None) -> int:
         )
         out = Path(args.out)
         check_out(out)
+        if args.policy_out is not None:
+            if Path(args.policy_out).resolve() == out.resolve():
+                raise ValueError(f"policy_out: {args.policy_out} is also --out; pass another path")
+            check_out(Path(args.policy_out), "policy_out")
         try:
             run = load_run(args.run_dir, args.checkpoint)
+            if args.policy_out is not None:
+                seed = policy_seed(run, args)
             _, summaries = evaluate_run(
                 run,
                 args.greedy,
@@ -178,6 +207,15 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as e:
         print(f"error: out: cannot write {out} ({e.strerror or type(e).__name__})", file=sys.stderr)
         return 74
+    if args.policy_out is not None:
+        params = policy_params(run.config, take_seed(run.train_state, seed))
+        try:
+            save_policy(args.policy_out, run.config, params, greedy=args.greedy)
+        except OSError as e:
+            why = e.strerror or type(e).__name__
+            print(f"error: policy_out: cannot write {args.policy_out} ({why})", file=sys.stderr)
+            return 74
+        print(f"policy of seed index {seed} in {args.policy_out}")
     print(
         f"{'greedy' if args.greedy else 'stochastic'} policy of {run.path} at update {run.step}; "
         f"summaries in {out}"
