@@ -207,6 +207,10 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as e:
         print(f"error: out: cannot write {out} ({e.strerror or type(e).__name__})", file=sys.stderr)
         return 74
+    print(
+        f"{'greedy' if args.greedy else 'stochastic'} policy of {run.path} at update {run.step}; "
+        f"summaries in {out}"
+    )
     if args.policy_out is not None:
         params = policy_params(run.config, take_seed(run.train_state, seed))
         try:
@@ -216,10 +220,6 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: policy_out: cannot write {args.policy_out} ({why})", file=sys.stderr)
             return 74
         print(f"policy of seed index {seed} in {args.policy_out}")
-    print(
-        f"{'greedy' if args.greedy else 'stochastic'} policy of {run.path} at update {run.step}; "
-        f"summaries in {out}"
-    )
     return 0
 
 
