@@ -13,6 +13,7 @@ evaluator does (`learners`' evaluation policies), for a batch of observations `{
 from __future__ import annotations
 
 import dataclasses
+import io
 import json
 from collections.abc import Callable
 from pathlib import Path
@@ -28,6 +29,7 @@ from hrl4in_jax.eval.batch import evaluation_env, selectors
 from hrl4in_jax.eval.policies import learned_policy
 from hrl4in_jax.learners import registry
 from hrl4in_jax.run import config_io
+from hrl4in_jax.run.run_folder import write_atomic
 
 FORMAT = "hrl4in_jax.policy/1"
 
@@ -41,8 +43,9 @@ def save_policy(path: str | Path, config: TrainConfig, params: Any, greedy: bool
     arrays["__config__"] = np.asarray(json.dumps(config_io.to_dict(config)))
     arrays["__greedy__"] = np.asarray(greedy)
     path = Path(path)
-    with open(path, "wb") as f:
-        np.savez_compressed(f, **arrays)
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **arrays)
+    write_atomic(path, buffer.getvalue())  # a failed write leaves no half a file
     return path
 
 

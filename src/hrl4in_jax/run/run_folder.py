@@ -191,11 +191,12 @@ def _why(error: OSError) -> str:
     return error.strerror or type(error).__name__
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Writes through a temporary file and a rename, so a crash never leaves half a file."""
+def write_atomic(path: Path, data: str | bytes) -> None:
+    """Writes text or bytes through a temporary file and a rename, so a crash never leaves half
+    a file."""
     tmp = path.with_name(path.name + ".tmp")
     try:
-        tmp.write_text(text)
+        tmp.write_bytes(data) if isinstance(data, bytes) else tmp.write_text(data)
         tmp.replace(path)
     except OSError:
         tmp.unlink(missing_ok=True)  # a full disk leaves no half-written temp file behind
