@@ -130,6 +130,12 @@ def ranked_seeds(per_seed: list[dict]) -> list[int]:
     return sorted(range(len(keys)), key=keys.__getitem__)
 
 
+def ratio_text(summary: dict) -> str:
+    """A seed's × optimum, or what stands for it when none of its episodes succeeded."""
+    ratio = summary["length_ratio"]
+    return f"{ratio:.3f}×" if np.isfinite(ratio) else "no success"
+
+
 def table(args: Args, results: dict[str, dict]) -> tuple[str, dict]:
     """The markdown table of the evaluated rows and its numbers."""
     header = (
@@ -147,7 +153,7 @@ def table(args: Args, results: dict[str, dict]) -> tuple[str, dict]:
         order = ranked_seeds(sto)
         best, median = order[0], order[len(order) // 2]
         solved = sum(s >= args.solved_threshold for s in success)
-        pair = lambda i, a=sto, b=gre: f"{a[i]['length_ratio']:.3f}×, {b[i]['length_ratio']:.3f}×"
+        pair = lambda i, a=sto, b=gre: f"{ratio_text(a[i])}, {ratio_text(b[i])}"
         flags = " ".join(row.flags)
         steps = ", ".join(f"{s:,}" for s in r["env_steps_per_seed"])
         lines.append(
@@ -175,7 +181,8 @@ def table(args: Args, results: dict[str, dict]) -> tuple[str, dict]:
     note = (
         f"\nSolved: success ≥ {args.solved_threshold} over all 5184 starts (stochastic policy). "
         "× optimum: the successful episodes' total length over the BFS optimum of the same "
-        "starts. Best and median seed: ranked by success, then by × optimum (sampled). "
+        "starts (its IQM over the seeds with a success). Best and median seed: ranked by "
+        "success, then by × optimum (sampled). "
         "Base-only away from the door: the share of the steps taken from cells more than one "
         f"cell from the door under base-only. Devices: {', '.join(devices)}.\n"
     )

@@ -103,7 +103,7 @@ def test_report_merges_units_into_one_row_per_name(tmp_path):
     evals = tmp_path / "evals"
     units = {
         "authors": [([0, 1], [1.0, 0.2], [1.3, np.nan]), ([2], [0.95], [1.2])],
-        "ppo": [([0, 1, 2], [1.0, 1.0, 0.0], [1.1, 1.05, np.nan])],
+        "ppo": [([0, 1, 2], [1.0, 0.0, 0.0], [1.1, np.nan, np.nan])],
     }
     for name, parts in units.items():
         (evals / name).mkdir(parents=True)
@@ -117,6 +117,7 @@ def test_report_merges_units_into_one_row_per_name(tmp_path):
     assert data["authors"]["best_seed"] == 0 and data["authors"]["median_seed"] == 2
     text = (tmp_path / "table.md").read_text()
     assert "| `authors` | HRL4IN |" in text and "2/3" in text
+    assert "nan" not in text and "no success" in text  # ppo's median seed never succeeded
     assert (tmp_path / "learning_curves.png").is_file()
     assert (tmp_path / "embodiment_authors.png").is_file()
 
