@@ -2,7 +2,10 @@
 
 Each env step is 0.1 s of world time (all physics substeps). Prints one JSON line per
 measurement. Throughput: `jit(vmap(step))` inside a `lax.scan` of `--steps` steps with random
-commands; compile_s is the first call (trace + compile + one run). `--ablations` profiles the
+commands; compile_s is the first call (trace + compile + one run). The programs compile with the
+door's per-program XLA options, as the package's do (`hrl4in_jax.envs.registry.compiler_options`:
+on the CPU with jaxlib 0.10, XLA's older fusion emitters), or with `--xla-defaults` without them,
+each line naming them. `--ablations` profiles the
 physics without depth: the same throughput with the model's solver iterations halved, contact
 dimension 1 (all pairs, or the arm's), the arm's 21 capsule contact pairs removed, contacts off,
 or every constraint off (what each part of the step costs), each line with the model's contact
@@ -16,6 +19,7 @@ commands with 4, 5, 10 substeps against a 20-substep (0.005 s) reference.
     python benchmarks/door_env.py --batches 16384 --ablations
     python benchmarks/door_env.py --batches 16384 --ablations "as built" "contacts off"
     python benchmarks/door_env.py --stability
+    JAX_PLATFORMS=cpu python benchmarks/door_env.py --batches 4 --steps 10 [--xla-defaults]
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ import numpy as np
 from mujoco import mjx
 
 from hrl4in_jax import mjcf, xla_flags
+from hrl4in_jax.envs import registry
 from hrl4in_jax.envs.door import DoorEnv
 from hrl4in_jax.envs.door import constants as C
 
@@ -119,12 +124,17 @@ def physics_cost(model: mujoco.MjModel) -> dict:
 
 
 def throughput(
-    batch: int, depth: int, steps: int, repeats: int, model: mujoco.MjModel | None = None
+    batch: int,
+    depth: int,
+    steps: int,
+    repeats: int,
+    model: mujoco.MjModel | None = None,
+    options: dict | None = None,
 ) -> dict:
+    """`options`: XLA's per-program options (the package's: `registry.compiler_options`)."""
     env = DoorEnv(depth_resolution=depth or None, model=model)
     step = jax.vmap(env.step)
 
-    @jax.jit
     def rollout(states, key):
         def body(carry, k):
             actions = jax.random.uniform(k, (batch, 7), minval=-1.0, maxval=1.0)
@@ -133,8 +143,9 @@ def throughput(
         states, _ = jax.lax.scan(body, states, jax.random.split(key, steps))
         return states
 
+    rollout = jax.jit(rollout, compiler_options=options)
     keys = jax.random.split(jax.random.PRNGKey(0), batch)
-    states = jax.block_until_ready(jax.jit(jax.vmap(env.reset))(keys))
+    states = jax.block_until_ready(jax.jit(jax.vmap(env.reset), compiler_options=options)(keys))
     start = time.perf_counter()
     states = jax.block_until_ready(rollout(states, jax.random.PRNGKey(1)))
     compile_s = time.perf_counter() - start
@@ -153,6 +164,7 @@ def throughput(
         "steps_per_s": batch * steps / best,
         "physics_steps_per_s": batch * steps * env.substeps / best,
         "compile_s": compile_s,
+        "compiler_options": options,
     }
 
 
@@ -214,7 +226,13 @@ def main() -> None:
         choices=list(ABLATIONS),
         help="physics profile, no depth: the named ablations, or all of them when none is named",
     )
+    parser.add_argument(
+        "--xla-defaults",
+        action="store_true",
+        help="compile with XLA's defaults, not the door's per-program options (CPU, jaxlib 0.10)",
+    )
     args = parser.parse_args()
+    options = None if args.xla_defaults else registry.compiler_options("door")
     if args.stability:
         for record in stability():
             _emit(**record)
@@ -224,13 +242,12 @@ def main() -> None:
             model = ABLATIONS[name]()
             cost = physics_cost(model)
             for batch in args.batches:
-                _emit(
-                    ablation=name, **cost, **throughput(batch, 0, args.steps, args.repeats, model)
-                )
+                record = throughput(batch, 0, args.steps, args.repeats, model, options)
+                _emit(ablation=name, **cost, **record)
         return
     for depth in args.depths:
         for batch in args.batches:
-            _emit(**throughput(batch, depth, args.steps, args.repeats))
+            _emit(**throughput(batch, depth, args.steps, args.repeats, options=options))
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ from typing import Any
 import jax
 import numpy as np
 
+from hrl4in_jax import xla_flags
 from hrl4in_jax.envs.core import Env, State
 
 
@@ -30,6 +31,8 @@ class EnvEntry:
     - `first_true`: boolean step metrics whose first time an evaluation records (the task's
       stages, e.g. grasp, door open, success).
     - `figures`: the module with the env's own figures (imported on use).
+    - `cpu_compiler_options`: XLA options for the programs that step this env, on the CPU with
+      the jaxlib versions `xla_flags.cpu_program_options` names (`compiler_options(name)`).
     """
 
     make: Callable[[Any], Env]
@@ -40,6 +43,7 @@ class EnvEntry:
     default_episodes: int = 100
     first_true: tuple[str, ...] = ()
     figures: str | None = None
+    cpu_compiler_options: tuple[tuple[str, Any], ...] = ()
 
     def figure_module(self) -> Any:
         if self.figures is None:
@@ -65,3 +69,13 @@ def entry(name: str) -> EnvEntry:
 def make(name: str, config: Any) -> Env:
     """The unwrapped env `name` built from its typed config."""
     return entry(name).make(config)
+
+
+def compiler_options(name: str) -> dict[str, Any] | None:
+    """`jax.jit`'s `compiler_options` for a program that steps env `name` (None: XLA's)."""
+    return xla_flags.cpu_program_options(entry(name).cpu_compiler_options)
+
+
+def jit(name: str, fun: Callable, **jit_kwargs: Any) -> Any:
+    """`jax.jit(fun, ...)` for a program that steps env `name`, with its `compiler_options`."""
+    return jax.jit(fun, compiler_options=compiler_options(name), **jit_kwargs)

@@ -9,8 +9,11 @@ import sys
 from pathlib import Path
 
 import background
+import jax
+import pytest
 
 from hrl4in_jax import xla_flags
+from hrl4in_jax.envs import registry
 
 INIT_SCRIPT = """
 import dataclasses, jax
@@ -77,3 +80,28 @@ def test_importing_sets_no_flags_and_the_cli_sets_them_at_entry():
     printed = run.stdout.strip().splitlines()
     assert printed[0] == "None", run.stderr[-2000:]
     assert xla_flags.GPU_DETERMINISM_FLAG in printed[-1], run.stderr[-2000:]
+
+
+def test_program_options_apply_on_the_cpu_only_with_the_jaxlib_they_were_measured_on(
+    monkeypatch,
+):
+    options = (("xla_cpu_use_fusion_emitters", False),)
+    monkeypatch.setattr(xla_flags.importlib.metadata, "version", lambda _: "0.10.2")
+    assert xla_flags.cpu_program_options(options) == {"xla_cpu_use_fusion_emitters": False}
+    assert xla_flags.cpu_program_options(()) is None
+    monkeypatch.setattr(xla_flags.importlib.metadata, "version", lambda _: "0.11.2")
+    assert xla_flags.cpu_program_options(options) is None
+    monkeypatch.setattr(xla_flags.importlib.metadata, "version", lambda _: "0.10.2")
+    monkeypatch.setattr(jax, "default_backend", lambda: "gpu")
+    assert xla_flags.cpu_program_options(options) is None
+
+
+@pytest.mark.skipif(
+    not xla_flags._jaxlib_version().startswith(xla_flags.MEASURED_CPU_OPTIONS_JAXLIB),
+    reason="the door's CPU options are for the jaxlib they were measured on",
+)
+def test_the_door_names_its_program_options_and_the_toy_none():
+    assert registry.compiler_options("door") == {"xla_cpu_use_fusion_emitters": False}
+    assert registry.compiler_options("toy") is None
+    double = registry.jit("door", lambda x: 2 * x)  # the options reach XLA, which accepts them
+    assert float(double(jax.numpy.float32(1.5))) == 3.0

@@ -13,6 +13,7 @@ binary, from PATH or from the imageio-ffmpeg wheel.
 from __future__ import annotations
 
 import argparse
+import functools
 import shutil
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -32,8 +33,11 @@ def rollout_qpos(env, expert, yaw: float, max_steps: int = 400, seed: int = 0) -
     import jax
     import jax.numpy as jnp
 
-    step, act = jax.jit(env.step), jax.jit(expert.__call__)
-    state = jax.jit(env.reset_to)(jnp.float32(yaw), jax.random.PRNGKey(seed))
+    from hrl4in_jax.envs import registry
+
+    jit = functools.partial(registry.jit, "door")
+    step, act = jit(env.step), jit(expert.__call__)
+    state = jit(env.reset_to)(jnp.float32(yaw), jax.random.PRNGKey(seed))
     ex = expert.init()
     qpos = [np.asarray(state.env_state.data.qpos)]
     for _ in range(max_steps):

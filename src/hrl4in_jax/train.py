@@ -24,6 +24,7 @@ import tyro
 
 from hrl4in_jax import xla_flags
 from hrl4in_jax.config import TrainConfig
+from hrl4in_jax.envs import registry
 from hrl4in_jax.learners.registry import entry, make_learner
 from hrl4in_jax.presets import DEFAULT_PRESET, PRESETS
 from hrl4in_jax.run import distributed, runner
@@ -140,7 +141,8 @@ def main(argv: list[str] | None = None) -> int:
         learner = make_learner(train)
         folder, resume = prepare(preset, train, run)
         params_of = entry(train.algo).policy_params
-        chunks = runner.SeedChunks(learner, placement, params_of=params_of)
+        options = registry.compiler_options(train.env.name)
+        chunks = runner.SeedChunks(learner, placement, params_of, options)
         summary = runner.run_chunked(chunks, train, run, folder, preset, resume)
     except (ValueError, CheckpointError) as e:
         print(f"error: {e}", file=sys.stderr)

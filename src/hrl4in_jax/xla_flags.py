@@ -13,16 +13,43 @@ of any of them wins; a program of one's own that wants them calls `apply()` befo
   learning check in `tests/learners/test_hrl4in.py`, run in a fresh process). Set only for the
   jaxlib versions where we saw the bug and checked the flag exists, since XLA aborts on flags it
   does not know.
+
+Per program, `cpu_program_options` gives the XLA options a program compiles with on the CPU
+(`jax.jit(..., compiler_options=...)`): an env's registry entry names those that suit programs
+stepping it, e.g. the door env's MJX physics, and they apply only to jaxlib versions where we
+measured them, so the toy's programs and other versions keep XLA's defaults.
 """
 
 from __future__ import annotations
 
 import importlib.metadata
 import os
+from collections.abc import Iterable
+from typing import Any
 
 GPU_DETERMINISM_FLAG = "--xla_gpu_deterministic_ops"
 CPU_SCHEDULER_FLAG = "--xla_cpu_enable_concurrency_optimized_scheduler"
 AFFECTED_JAXLIB = ("0.10.",)
+
+
+MEASURED_CPU_OPTIONS_JAXLIB = ("0.10.",)
+
+
+def _jaxlib_version() -> str:
+    try:
+        return importlib.metadata.version("jaxlib")
+    except importlib.metadata.PackageNotFoundError:
+        return ""
+
+
+def cpu_program_options(options: Iterable[tuple[str, Any]]) -> dict[str, Any] | None:
+    """`options` as `jax.jit`'s `compiler_options` when this process compiles for the CPU with a
+    jaxlib where they were measured; None (XLA's defaults) otherwise or when there are none."""
+    import jax  # here, so that importing this module starts no backend
+
+    options = dict(options)
+    measured = _jaxlib_version().startswith(MEASURED_CPU_OPTIONS_JAXLIB)
+    return options if options and measured and jax.default_backend() == "cpu" else None
 
 
 def apply() -> None:
@@ -35,11 +62,7 @@ def apply() -> None:
 def with_package_flags(flags: str) -> str:
     """`flags` with the flags above appended, each unless `flags` already names it."""
     wanted = [(GPU_DETERMINISM_FLAG, "true")]
-    try:
-        version = importlib.metadata.version("jaxlib")
-    except importlib.metadata.PackageNotFoundError:
-        version = ""
-    if version.startswith(AFFECTED_JAXLIB):
+    if _jaxlib_version().startswith(AFFECTED_JAXLIB):
         wanted.append((CPU_SCHEDULER_FLAG, "false"))
     for flag, value in wanted:
         if flag not in flags:

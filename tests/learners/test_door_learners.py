@@ -78,12 +78,14 @@ def test_a_depth_image_too_small_for_the_convs_is_one_line():
 _PPO_UPDATE = """
 import dataclasses, json
 import jax, numpy as np
+from hrl4in_jax.envs import registry
 from hrl4in_jax.learners.api import run_updates
 from hrl4in_jax.learners.registry import make_learner
 from test_door_learners import TINY
 
 learner = make_learner(dataclasses.replace(TINY, algo="ppo"))
-state, metrics = jax.jit(lambda k: run_updates(learner, learner.init(k), 1))(jax.random.PRNGKey(1))
+run = registry.jit("door", lambda k: run_updates(learner, learner.init(k), 1))
+state, metrics = run(jax.random.PRNGKey(1))
 finite = all(np.all(np.isfinite(np.asarray(v))) for v in metrics.values())
 print(json.dumps({"finite": bool(finite), "env_steps": int(metrics["env_steps"][-1])}))
 """

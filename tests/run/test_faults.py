@@ -57,9 +57,11 @@ _COMPILED: dict[int, runner.SeedChunks] = {}
 _SEED_CHUNKS = runner.SeedChunks
 
 
-def compiled_once(learner: Learner, placement=None, params_of=None) -> runner.SeedChunks:
+def compiled_once(
+    learner: Learner, placement=None, params_of=None, compiler_options=None
+) -> runner.SeedChunks:
     if id(learner) not in _COMPILED:
-        _COMPILED[id(learner)] = _SEED_CHUNKS(learner, placement, params_of)
+        _COMPILED[id(learner)] = _SEED_CHUNKS(learner, placement, params_of, compiler_options)
     return _COMPILED[id(learner)]
 
 

@@ -85,12 +85,11 @@ def make_program(
 
     run = jax.vmap(one_seed, in_axes=(0, None, None)) if seed_axis else one_seed
 
-    @jax.jit
     def program(params: Any, key: jax.Array) -> Records:
         reset_key, run_key = jax.random.split(key)
         return run(params, first_states(env, entry, reset_key, episodes), run_key)
 
-    return program
+    return registry.jit(env_name, program)
 
 
 def evaluate_policy(

@@ -69,9 +69,11 @@ class SeedChunks:
         learner: Learner,
         placement: Placement | None = None,
         params_of: Callable[[Any], Any] | None = None,
+        compiler_options: dict[str, Any] | None = None,
     ):
         self._learner = learner
         self._params_of = params_of
+        self._options = compiler_options  # XLA's per-program options (`registry.compiler_options`)
         self.placement = placement or make_placement(1)
         # Seeds one after another (same values as vmap): under vmap the orthogonal inits become
         # batched LAPACK QRs, and jaxlib 0.10's CPU runtime deadlocks when two of them split
@@ -97,7 +99,8 @@ class SeedChunks:
         resumed run lower to the same program (and share a compilation cache)."""
         keys = jax.device_put(np.asarray(keys), self.placement.replicated)
         try:
-            return jax.jit(self._init, out_shardings=self.shardings(keys))(keys)
+            out = self.shardings(keys)
+            return jax.jit(self._init, out_shardings=out, compiler_options=self._options)(keys)
         except (MemoryError, jax.errors.JaxRuntimeError) as e:
             if not is_out_of_memory(e):
                 raise
@@ -120,7 +123,12 @@ class SeedChunks:
                 chunk = lambda s: _chunk(self._learner, s, num_updates, self._params_of)
                 shardings = jax.tree.map(lambda x: x.sharding, states)
                 out = (shardings, self.placement.replicated, self.placement.replicated)
-                compiled = jax.jit(chunk, in_shardings=(shardings,), out_shardings=out)
+                compiled = jax.jit(
+                    chunk,
+                    in_shardings=(shardings,),
+                    out_shardings=out,
+                    compiler_options=self._options,
+                )
                 self._compiled[num_updates] = compiled.lower(states).compile()
                 self.compile_s += time.perf_counter() - start
             states, metrics, finite = self._compiled[num_updates](states)

@@ -4,9 +4,9 @@ MJX compiles slowly on CPU (~30 s per function), so every door test reuses these
 env has no depth image (its tests call `observations.depth_image` directly), to keep compiles short.
 """
 
-import jax
 import pytest
 
+from hrl4in_jax.envs import registry
 from hrl4in_jax.envs.door import DoorEnv, ScriptedExpert
 
 
@@ -17,19 +17,19 @@ def door_env() -> DoorEnv:
 
 @pytest.fixture(scope="session")
 def door_physics(door_env):
-    return jax.jit(door_env.physics)
+    return registry.jit("door", door_env.physics)
 
 
 @pytest.fixture(scope="session")
 def door_step(door_env, door_physics):
     """`DoorEnv.step` as its two jitted halves, so that the physics compiles once for both."""
-    finish = jax.jit(door_env.finish_step)
+    finish = registry.jit("door", door_env.finish_step)
     return lambda state, action: finish(state, *door_physics(state, action))
 
 
 @pytest.fixture(scope="session")
 def door_reset_to(door_env):
-    return jax.jit(door_env.reset_to)
+    return registry.jit("door", door_env.reset_to)
 
 
 @pytest.fixture(scope="session")

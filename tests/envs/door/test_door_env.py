@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from hrl4in_jax.envs import registry
 from hrl4in_jax.envs.door import DoorEnv, observations
 from hrl4in_jax.envs.door import constants as C
 from hrl4in_jax.envs.door import expert as expert_lib
@@ -134,7 +135,7 @@ def test_vmap_equals_loop_and_random_rollouts_stay_finite(door_env, door_reset_t
     keys = jax.random.split(jax.random.PRNGKey(2), batch)
     singles = [door_reset_to(yaws[i], keys[i]) for i in range(batch)]
     states = jax.tree.map(lambda *xs: np.stack(xs), *singles)
-    vstep = jax.jit(jax.vmap(door_env.step))
+    vstep = registry.jit("door", jax.vmap(door_env.step))
     actions = np.asarray(
         jax.random.uniform(jax.random.PRNGKey(3), (steps, batch, 7), minval=-1.5, maxval=1.5)
     )
@@ -166,7 +167,7 @@ def test_long_random_rollout_stays_finite_and_in_bounds(door_env, door_reset_to,
 
 
 def test_reset_distribution_and_specs(door_env):
-    reset = jax.jit(door_env.reset)
+    reset = registry.jit("door", door_env.reset)
     ids = door_env.ids
     states = [reset(k) for k in jax.random.split(jax.random.PRNGKey(4), 32)]
     yaws = np.array([float(st.env_state.data.qpos[ids.base_qpos[2]]) for st in states])
@@ -220,7 +221,7 @@ def test_latch_holds_against_a_shove_and_releases_on_grasp(
     door_env, door_reset_to, door_step, door_expert
 ):
     ids = door_env.ids
-    act = jax.jit(door_expert.__call__)
+    act = registry.jit("door", door_expert.__call__)
     state = door_reset_to(jnp.float32(0.0), jax.random.PRNGKey(7))
 
     def shove(st, torque):

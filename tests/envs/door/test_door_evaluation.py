@@ -6,6 +6,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from hrl4in_jax.envs import registry
 from hrl4in_jax.envs.door import entry, interface
 from hrl4in_jax.eval import EvalPolicy, run_episodes, summarize
 from hrl4in_jax.learners.api import whole_body_info
@@ -16,7 +17,7 @@ YAWS, MAX_STEPS, STAGES = (0.3, -2.2), 400, entry.ENTRY.first_true
 
 def expert_loop(reset_to, step, expert, keys) -> list[dict]:
     """Each episode as a Python loop over the jitted, unbatched step."""
-    act, episodes = jax.jit(expert.__call__), []
+    act, episodes = registry.jit("door", expert.__call__), []
     for yaw, key in zip(YAWS, keys, strict=True):
         state, ex, first = reset_to(jnp.float32(yaw), key), expert.init(), {}
         for t in range(1, MAX_STEPS + 1):
@@ -47,7 +48,8 @@ def test_the_evaluator_times_the_experts_stages(door_env, door_reset_to, door_st
     keys = jax.random.split(jax.random.PRNGKey(5), len(YAWS))
     reference = expert_loop(door_reset_to, door_step, door_expert, keys)
     first = jax.vmap(door_env.reset_to)(jnp.asarray(YAWS, jnp.float32), keys)
-    run = jax.jit(
+    run = registry.jit(
+        "door",
         lambda f: run_episodes(
             door_env, expert_policy(door_expert), (), f, jax.random.PRNGKey(0),
             max_steps=MAX_STEPS, energy_per_selector=interface.SUBGOAL_SPACE.energy,

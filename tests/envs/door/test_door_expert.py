@@ -5,6 +5,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from hrl4in_jax.envs import registry
+
 NUM_YAWS = 10
 MAX_STEPS = 400
 
@@ -13,7 +15,7 @@ MAX_STEPS = 400
 def test_expert_opens_the_door_and_reaches_the_goal(
     door_env, door_reset_to, door_step, door_expert
 ):
-    act = jax.jit(door_expert.__call__)
+    act = registry.jit("door", door_expert.__call__)
     yaws = np.linspace(-np.pi, np.pi, NUM_YAWS, endpoint=False)
     successes, max_door = [], []
     for i, yaw in enumerate(yaws):
