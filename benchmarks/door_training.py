@@ -87,9 +87,9 @@ def bare(depth: int, num_envs: int, reset: str, args) -> dict:
         state, _ = jax.lax.scan(body, state, jax.random.split(key, args.num_steps))
         return state
 
-    run = jax.jit(rollout, donate_argnums=0)
+    run = registry.jit("door", rollout, donate_argnums=0)
     keys = jax.random.split(jax.random.PRNGKey(0), num_envs)
-    state = jax.block_until_ready(jax.jit(jax.vmap(env.reset))(keys))
+    state = jax.block_until_ready(registry.jit("door", jax.vmap(env.reset))(keys))
     t0 = time.perf_counter()
     state = jax.block_until_ready(run(state, jax.random.PRNGKey(1)))
     compile_s = time.perf_counter() - t0

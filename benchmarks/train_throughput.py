@@ -33,6 +33,7 @@ import jax.numpy as jnp
 
 from hrl4in_jax import xla_flags
 from hrl4in_jax.config import EnvConfig, NetworkConfig, PPOConfig, TrainConfig
+from hrl4in_jax.envs import registry
 from hrl4in_jax.learners import hrl4in
 from hrl4in_jax.learners.api import run_updates
 from hrl4in_jax.learners.env_factory import make_env, make_network
@@ -103,13 +104,17 @@ def measure(
     keys = jax.random.split(jax.random.PRNGKey(config.seed), config.num_seeds)
     seeds = config.num_seeds
     t0 = time.perf_counter()
-    states = jax.block_until_ready(SeedChunks(learner, placement).init(keys))
+    xla_options = registry.compiler_options(config.env.name)  # as the trainer compiles
+    states = jax.block_until_ready(
+        SeedChunks(learner, placement, compiler_options=xla_options).init(keys)
+    )
     shardings = jax.tree.map(lambda x: x.sharding, states)
     chunk = jax.jit(
         jax.vmap(lambda s: run_updates(learner, s, updates_per_call)[0]),
         donate_argnums=0,
         in_shardings=(shardings,),
         out_shardings=shardings,
+        compiler_options=xla_options,
     )
     compiled = chunk.lower(states).compile()
     compile_s = time.perf_counter() - t0
