@@ -105,16 +105,14 @@ def measure(
     seeds = config.num_seeds
     t0 = time.perf_counter()
     xla_options = registry.compiler_options(config.env.name)  # as the trainer compiles
-    states = jax.block_until_ready(
-        SeedChunks(learner, placement, compiler_options=xla_options).init(keys)
-    )
+    states = jax.block_until_ready(SeedChunks(learner, placement, None, xla_options).init(keys))
     shardings = jax.tree.map(lambda x: x.sharding, states)
-    chunk = jax.jit(
+    chunk = registry.jit(
+        config.env.name,
         jax.vmap(lambda s: run_updates(learner, s, updates_per_call)[0]),
         donate_argnums=0,
         in_shardings=(shardings,),
         out_shardings=shardings,
-        compiler_options=xla_options,
     )
     compiled = chunk.lower(states).compile()
     compile_s = time.perf_counter() - t0

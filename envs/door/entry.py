@@ -34,7 +34,8 @@ ENTRY = EnvEntry(
     cached_reset=True,
     first_true=("grasped", "door_open", "success"),
     figures="hrl4in_jax.envs.door.figures",
-    # jaxlib 0.10's CPU fusion emitters compile MJX's step in 19 s and run it in 17.6 ms at
-    # batch 4; the older emitters take 11 s and 5.8 ms (benchmarks/RESULTS.md, door env step).
+    # With jaxlib 0.10's CPU fusion emitters a scan of 10 door steps at batch 4 runs 254
+    # env-steps/s (first call 24.4 s); with the older ones 2,046 (16.9 s). The toy's learners run
+    # slower with the older ones, hence a per-program option (benchmarks/RESULTS.md, door env step).
     cpu_compiler_options=(("xla_cpu_use_fusion_emitters", False),),
 )
