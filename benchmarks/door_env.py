@@ -75,6 +75,13 @@ def _halve_solver(m: mujoco.MjModel) -> None:
     m.opt.iterations, m.opt.ls_iterations = m.opt.iterations // 2, m.opt.ls_iterations // 2
 
 
+def _solver(iterations: int, ls_iterations: int):
+    def apply(m: mujoco.MjModel) -> None:
+        m.opt.iterations, m.opt.ls_iterations = iterations, ls_iterations
+
+    return apply
+
+
 def _condim_1(m: mujoco.MjModel) -> None:
     m.pair_dim[:] = 1
 
@@ -97,6 +104,8 @@ def _disable(flag: int):
 ABLATIONS = {
     "as built": _load_model,
     "solver iterations halved": _changed(_halve_solver),
+    "solver iterations 4 / 8": _changed(_solver(4, 8)),
+    "solver iterations 3 / 8": _changed(_solver(3, 8)),
     "contact pairs condim 1": _changed(_condim_1),
     "arm contact pairs condim 1": _changed(_arm_condim_1),
     "arm contact pairs removed": _without_arm_pairs,

@@ -28,6 +28,9 @@ def test_each_ablation_changes_what_it_names():
     halved = changed("solver iterations halved")
     assert halved.opt.iterations == built.opt.iterations // 2 >= 1
     assert halved.opt.ls_iterations == built.opt.ls_iterations // 2 >= 1
+    for iterations in (4, 3):
+        fewer = changed(f"solver iterations {iterations} / 8")
+        assert (fewer.opt.iterations, fewer.opt.ls_iterations) == (iterations, 8)
     assert set(changed("contact pairs condim 1").pair_dim) == {1} != set(built.pair_dim)
     contact = mujoco.mjtDisableBit.mjDSBL_CONTACT
     constraint = mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
