@@ -11,6 +11,7 @@ run in child processes, a background job (`tests/background.py`).
 from __future__ import annotations
 
 import errno
+import gc
 import functools
 import json
 import os
@@ -163,6 +164,10 @@ def test_a_disk_that_fills_is_one_line_and_free_space_then_resume_is_exact(
     run_dir = small_disk / "run"
     use(monkeypatch, filling_learner(small_disk, at_update, leave_bytes))
     assert train.main([*TINY, "--run-dir", str(run_dir)]) == 74
+    # orbax's failed writes leave asyncio futures whose exceptions nobody reads; finalised by a
+    # later garbage collection inside Python 3.11's `ast.parse` (tyro's), their logged traceback
+    # parses again and the outer parse raises SystemError; collect them here
+    gc.collect()
     line = error_line(capfd)
     committed = RunFolder(run_dir).checkpoint_steps()
     kept = f"the last checkpoint is update {committed[-1]}" if committed else "no checkpoint was"
