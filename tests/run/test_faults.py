@@ -11,8 +11,8 @@ run in child processes, a background job (`tests/background.py`).
 from __future__ import annotations
 
 import errno
-import gc
 import functools
+import gc
 import json
 import os
 import random
