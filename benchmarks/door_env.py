@@ -12,13 +12,16 @@ or every constraint off (what each part of the step costs), each line with the m
 slots and constraint rows and XLA's FLOP and byte count of one `mjx.step` (a while loop's body,
 e.g. one solver iteration, counts once).
 Stability (`--stability`, CPU MuJoCo): drift of the base and end-effector after 4 s of the same
-commands with 4, 5, 10 substeps against a 20-substep (0.005 s) reference.
+commands with 4, 5, 10 substeps against a 20-substep (0.005 s) reference. Convergence
+(`--convergence`, CPU MuJoCo in float64): how many solver iterations each substep with
+constraint rows needs along the scripted expert's episodes, the cap raised to 6.
 
     python benchmarks/door_env.py --batches 1 2 4 --depths 0 16 --steps 20
     python benchmarks/door_env.py --batches 1024 4096 16384 65536 --depths 0 16 32 64
     python benchmarks/door_env.py --batches 16384 --ablations
     python benchmarks/door_env.py --batches 16384 --ablations "as built" "contacts off"
     python benchmarks/door_env.py --stability
+    JAX_PLATFORMS=cpu python benchmarks/door_env.py --convergence
     JAX_PLATFORMS=cpu python benchmarks/door_env.py --batches 4 --steps 10 [--xla-defaults]
 """
 
@@ -37,6 +40,7 @@ from hrl4in_jax import mjcf, xla_flags
 from hrl4in_jax.envs import registry
 from hrl4in_jax.envs.door import DoorEnv
 from hrl4in_jax.envs.door import constants as C
+from hrl4in_jax.envs.door.expert import ScriptedExpert
 
 
 def _emit(**record) -> None:
@@ -177,6 +181,16 @@ def throughput(
     }
 
 
+def _set_controls(data: mujoco.MjData, action: np.ndarray, ids) -> None:
+    """The env's command mapping in numpy: differential drive on the base, arm joint rates."""
+    wheel = action[:2] * C.WHEEL_MAX_RAD_S
+    forward = C.WHEEL_RADIUS_M * (wheel[0] + wheel[1]) / 2.0
+    yaw_rate = C.WHEEL_RADIUS_M * (wheel[1] - wheel[0]) / C.AXLE_TRACK_M
+    yaw = data.qpos[ids.base_qpos[2]]
+    data.ctrl[ids.base_act] = [forward * np.cos(yaw), forward * np.sin(yaw), yaw_rate]
+    data.ctrl[ids.arm_act] = action[2:] * np.asarray(C.ARM_MAX_RAD_S)
+
+
 def stability(seconds: float = 4.0) -> list[dict]:
     """Base and EE drift vs a 0.005 s reference under the same commands (CPU MuJoCo)."""
     env = DoorEnv(depth_resolution=None)
@@ -192,13 +206,8 @@ def stability(seconds: float = 4.0) -> list[dict]:
         mujoco.mj_resetDataKeyframe(model, data, ids.home_key)
         start = time.perf_counter()
         for action in actions:
-            wheel = action[:2] * C.WHEEL_MAX_RAD_S
-            forward = C.WHEEL_RADIUS_M * (wheel[0] + wheel[1]) / 2.0
-            yaw_rate = C.WHEEL_RADIUS_M * (wheel[1] - wheel[0]) / C.AXLE_TRACK_M
             for _ in range(substeps):
-                yaw = data.qpos[ids.base_qpos[2]]
-                data.ctrl[ids.base_act] = [forward * np.cos(yaw), forward * np.sin(yaw), yaw_rate]
-                data.ctrl[ids.arm_act] = action[2:] * np.asarray(C.ARM_MAX_RAD_S)
+                _set_controls(data, action, ids)
                 mujoco.mj_step(model, data)
         wall = time.perf_counter() - start
         return data.qpos[ids.base_qpos[:2]].copy(), data.site_xpos[ids.ee_site].copy(), wall
@@ -221,6 +230,38 @@ def stability(seconds: float = 4.0) -> list[dict]:
     return records
 
 
+def convergence(num_yaws: int = 4, cap: int = 6, max_steps: int = 400) -> dict:
+    """Share of the substeps with constraint rows that CPU MuJoCo's solver ends within k
+    iterations, from MJX states along the scripted expert's episodes (num_yaws start yaws)."""
+    env = DoorEnv(depth_resolution=None, solver_iterations=cap)
+    expert = ScriptedExpert(env)
+    act, step = registry.jit("door", expert.__call__), registry.jit("door", env.step)
+    reset_to = registry.jit("door", env.reset_to)
+    ids, iterations, successes = env.ids, [], []
+    for i, yaw in enumerate(np.linspace(-np.pi, np.pi, num_yaws, endpoint=False)):
+        state, plan = reset_to(np.float32(yaw), jax.random.PRNGKey(i)), expert.init()
+        for _ in range(max_steps):
+            action, plan = act(plan, state)
+            data = mjx.get_data(env.model, state.env_state.data)
+            for _ in range(round(C.CONTROL_DT_S / env.model.opt.timestep)):
+                _set_controls(data, np.asarray(action), ids)
+                mujoco.mj_step(env.model, data)
+                if data.nefc:
+                    iterations.append(int(data.solver_niter[0]))
+            state = step(state, action)
+            if bool(state.done):
+                break
+        successes.append(bool(state.metrics["success"]))
+    counts = np.asarray(iterations)
+    return {
+        "mode": "convergence",
+        "episodes": num_yaws,
+        "expert_successes": int(sum(successes)),
+        "substeps_with_rows": len(counts),
+        "share_within": {k: float(np.mean(counts <= k)) for k in range(cap + 1)},
+    }
+
+
 def main() -> None:
     xla_flags.apply()  # before anything starts a jax backend
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -229,6 +270,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20, help="env steps per timed scan")
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--stability", action="store_true")
+    parser.add_argument("--convergence", action="store_true")
     parser.add_argument(
         "--ablations",
         nargs="*",
@@ -245,6 +287,9 @@ def main() -> None:
     if args.stability:
         for record in stability():
             _emit(**record)
+        return
+    if args.convergence:
+        _emit(**convergence())
         return
     if args.ablations is not None:
         for name in args.ablations or ABLATIONS:

@@ -114,7 +114,7 @@ def main() -> None:
     parser.add_argument("--min-seconds", type=float, default=5.0)
     parser.add_argument("--network-scale", type=float, default=1.0, help="for CPU smoke runs")
     parser.add_argument("--no-bare", action="store_true", help="skip the bare-env lines")
-    parser.add_argument("--solver-iterations", type=int, help="default: the model's (6)")
+    parser.add_argument("--solver-iterations", type=int, help="default: the model's (3)")
     parser.add_argument("--line-search-iterations", type=int, help="default: the model's (8)")
     args = parser.parse_args()
     device = {"device": jax.devices()[0].device_kind, "jax_version": jax.__version__}

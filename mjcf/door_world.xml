@@ -4,11 +4,14 @@
   door_robot.xml. The door hinge is on the -y jamb; the handle sits near the free edge on the
   start-room face. Equalities: "latch" holds the door shut until the first grasp; "grasp" is a
   ball-joint-like connect between the end-effector site and the handle site, toggled by the env
-  through eq_active. Only the contact pairs listed in <contact> are ever checked.
+  through eq_active. Only the contact pairs listed in <contact> are ever checked. The solver's 3
+  iterations (8 line-search): along the scripted expert's episodes CPU MuJoCo converges within 2
+  in every substep, and under vmap MJX iterates until its slowest env converges, which float32
+  seldom does (benchmarks/RESULTS.md, door env v3).
 -->
 <mujoco model="door_world">
   <compiler angle="degree" autolimits="true"/>
-  <option timestep="0.025" integrator="implicitfast" iterations="6" ls_iterations="8"/>
+  <option timestep="0.025" integrator="implicitfast" iterations="3" ls_iterations="8"/>
   <size memory="2M"/>
 
   <visual>

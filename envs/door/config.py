@@ -24,7 +24,7 @@ class DoorConfig:
     reward_energy: float = C.REWARD_WEIGHTS["energy"]
     reward_collision: float = C.REWARD_WEIGHTS["collision"]
     solver_iterations: int | None = None
-    """The constraint solver's iterations per physics substep; None: the model's (6). Fewer
+    """The constraint solver's iterations per physics substep; None: the model's (3). Fewer
     shorten every step (under vmap the solver runs until its slowest env converges)."""
     line_search_iterations: int | None = None
     """The solver's line-search iterations; None: the model's (8)."""

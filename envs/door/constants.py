@@ -9,7 +9,7 @@ import math
 WORLD_XML = "door_world.xml"
 # The env's behaviour version, for results to quote; bumped with each change that alters what
 # an agent sees or is paid (CHANGELOG.md lists them).
-ENV_VERSION = 2
+ENV_VERSION = 3
 
 # Joints (qpos order is checked at construction).
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")

@@ -85,4 +85,4 @@ def test_solver_iterations_reach_both_models_and_leave_a_given_model_alone(model
     assert (env.mjx_model.opt.iterations, env.mjx_model.opt.ls_iterations) == (3, 4)
     only_solver = DoorEnv(depth_resolution=None, model=model, solver_iterations=2)
     assert (only_solver.model.opt.iterations, only_solver.model.opt.ls_iterations) == (2, 8)
-    assert (model.opt.iterations, model.opt.ls_iterations) == before == (6, 8)
+    assert (model.opt.iterations, model.opt.ls_iterations) == before == (3, 8)
