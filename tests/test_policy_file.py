@@ -30,17 +30,23 @@ CONFIG = TrainConfig(
 )
 
 
-def _trained_params(config):
+def _random_params(config):
+    """The learner's initial policy parameters, each moved by noise of scale 0.3, so that no
+    head keeps its near-zero init (cheaper than compiling an update to get there)."""
     learner = registry.make_learner(config)
-    ts = jax.jit(learner.init)(jax.random.PRNGKey(0))
-    ts, _ = jax.jit(learner.update)(ts)
-    return registry.entry(config.algo).policy_params(ts)
+    params = registry.entry(config.algo).policy_params(jax.jit(learner.init)(jax.random.PRNGKey(0)))
+    leaves, tree = jax.tree.flatten(params)
+    keys = jax.random.split(jax.random.PRNGKey(1), len(leaves))
+    moved = [
+        x + 0.3 * jax.random.normal(k, x.shape, x.dtype) for x, k in zip(leaves, keys, strict=True)
+    ]
+    return jax.tree.unflatten(tree, moved)
 
 
 @pytest.mark.parametrize("algo", ["hrl4in", "ppo"])
 def test_loaded_policy_reproduces_the_evaluators_episodes(tmp_path, algo):
     config = dataclasses.replace(CONFIG, algo=algo)
-    params = _trained_params(config)
+    params = _random_params(config)
     path = hrl4in_jax.save_policy(tmp_path / "policy.npz", config, params)
     policy = hrl4in_jax.load_policy(path)
     assert policy.config == config

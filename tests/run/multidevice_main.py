@@ -7,6 +7,7 @@ whole seeds over 2), a sharded resume, and a CLI call whose batch does not split
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import json
 import re
@@ -26,16 +27,16 @@ from hrl4in_jax.run.placement import make_placement
 from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder
 
-UPDATES = 3
+UPDATES = 2  # compared; also the resume check's chunk, so that it reuses the compiled chunk
 NET = NetworkConfig(hidden_size=32, gru_size=16)
 PPO_CONFIG = TrainConfig(
     network=NET,
     ppo=PPOConfig(num_minibatches=2),
     num_envs=16,
     num_steps=8,
-    total_env_steps=16 * 8 * UPDATES,
+    total_env_steps=16 * 8 * 2 * UPDATES,  # the resume check's run: two chunks
     num_seeds=2,
-    chunk_updates=2,
+    chunk_updates=UPDATES,
 )
 HRL_CONFIG = TrainConfig(
     algo="hrl4in",
@@ -50,9 +51,8 @@ HRL_CONFIG = TrainConfig(
 QUIET = RunConfig(progress="off", log_tensorboard=False, checkpoint_every=1)
 
 
-def trained(learner, config, devices, layout):
-    """`(states, metrics, collectives)` after UPDATES updates on `devices` in `layout`."""
-    chunks = runner.SeedChunks(learner, make_placement(devices, layout))
+def trained(chunks, config):
+    """`(states, metrics, collectives)` after UPDATES updates of `chunks`."""
     states = chunks.init(runner.seed_keys(config.seed, config.num_seeds))
     states, metrics, _ = chunks.run(states, UPDATES)
     hlo = chunks._compiled[UPDATES].as_text()
@@ -69,12 +69,12 @@ def largest_difference(a, b) -> float:
     return max(float(np.nanmax(np.abs(x - y))) for x, y in floats)
 
 
-def compare(make_learner, config, layouts):
-    learner = make_learner(config)
-    ref_states, ref_metrics, _ = trained(learner, config, 1, "envs")
+def compare(chunks_of, config, layouts):
+    """Each layout's largest differences from one device, and its collectives."""
+    ref_states, ref_metrics, _ = trained(chunks_of(1, "envs"), config)
     out = {}
     for devices, layout in layouts:
-        states, metrics, collectives = trained(learner, config, devices, layout)
+        states, metrics, collectives = trained(chunks_of(devices, layout), config)
         out[f"{layout}{devices}"] = {
             "state": largest_difference(ref_states, states),
             "metrics": largest_difference(ref_metrics, metrics),
@@ -83,12 +83,16 @@ def compare(make_learner, config, layouts):
     return out
 
 
-def resume_matches(root: Path) -> bool:
+def chunks_maker(learner):
+    """`(devices, layout) -> SeedChunks` of `learner`, each made once (its compiled chunks kept)."""
+    return functools.cache(lambda devices, layout: runner.SeedChunks(
+        learner, make_placement(devices, layout)))  # fmt: skip
+
+
+def resume_matches(root: Path, learner, chunks) -> bool:
     """4 updates in one go ≡ 2, checkpoint, restore on the 4-device mesh, 2 more (bit for bit);
     the checkpoint also restores onto one device."""
-    config = PPO_CONFIG.__class__(**{**PPO_CONFIG.__dict__, "total_env_steps": 16 * 8 * 4})
-    learner = ppo.learner(config)
-    chunks = runner.SeedChunks(learner, make_placement(4, "envs"))
+    config = PPO_CONFIG
     whole, split = RunFolder(root / "whole").create(), RunFolder(root / "split").create()
     runner.run_chunked(chunks, config, QUIET, whole, "test")
     first = RunConfig(**{**QUIET.__dict__, "stop_after_updates": 2})
@@ -122,10 +126,12 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         code, message = cli_error(root)
+        ppo_learner = ppo.learner(PPO_CONFIG)
+        ppo_chunks = chunks_maker(ppo_learner)
         report = {
-            "ppo": compare(ppo.learner, PPO_CONFIG, [(4, "envs"), (2, "seeds")]),
-            "hrl4in": compare(hrl4in.learner, HRL_CONFIG, [(4, "envs")]),
-            "resume_matches": resume_matches(root),
+            "ppo": compare(ppo_chunks, PPO_CONFIG, [(4, "envs"), (2, "seeds")]),
+            "hrl4in": compare(chunks_maker(hrl4in.learner(HRL_CONFIG)), HRL_CONFIG, [(4, "envs")]),
+            "resume_matches": resume_matches(root, ppo_learner, ppo_chunks(4, "envs")),
             "cli_code": code,
             "cli_message": message,
         }

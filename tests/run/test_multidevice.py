@@ -2,7 +2,7 @@
 
 Runs `multidevice_main.py` in a subprocess with `--xla_force_host_platform_device_count=4`
 (the device count is fixed when jax starts), a background job (`tests/background.py`).
-Tolerance: 1e-5 absolute on every train-state leaf and metric after 3 updates (measured:
+Tolerance: 1e-5 absolute on every train-state leaf and metric after 2 updates (measured:
 ≤ 1.2e-7 on the states, ≤ 5e-6 on the metrics).
 """
 
