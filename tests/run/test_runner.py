@@ -13,7 +13,7 @@ import pytest
 from fake_learner import make_fake_learner, tiny_config
 
 from hrl4in_jax.learners.api import Learner, run_updates
-from hrl4in_jax.run import runner
+from hrl4in_jax.run import runner, seed_chunks
 from hrl4in_jax.run.checkpoints import Checkpoints
 from hrl4in_jax.run.run_config import RunConfig
 from hrl4in_jax.run.run_folder import RunFolder
@@ -249,3 +249,20 @@ def test_a_healthy_run_reports_no_divergence(tmp_path, chunks):
     assert summary["divergence"] is None
     record = json.loads(folder.metrics_path.read_text().splitlines()[-1])
     assert 0 < max(record["param_max_abs"]) < 10
+
+
+def test_over_seeds_runs_one_seed_unbatched_and_several_vmapped():
+    """One seed skips vmap (whose batching of nested loops doubles a door update's trace); the
+    seed axis comes back either way."""
+    traced = []
+
+    def fn(tree):
+        traced.append(jax.tree.map(lambda x: x.shape, tree))
+        return {"sum": tree["a"].sum() + tree["b"], "b": tree["b"]}
+
+    for n in (1, 3):
+        tree = {"a": jax.numpy.arange(n * 4.0).reshape(n, 4), "b": jax.numpy.arange(n * 1.0)}
+        out = jax.jit(seed_chunks.over_seeds(fn))(tree)
+        assert out["sum"].shape == out["b"].shape == (n,)
+        np.testing.assert_array_equal(out["sum"], tree["a"].sum(axis=1) + tree["b"])
+    assert traced[0] == {"a": (4,), "b": ()}  # one seed: traced on the seed itself

@@ -55,8 +55,8 @@ def finite_per_seed(train_state: Any) -> jax.Array:
 
 
 class SeedChunks:
-    """The learner over seeds: `init(keys)` (seed by seed) and `run(states, k)` (vmapped), each
-    compiled once.
+    """The learner over seeds: `init(keys)` (seed by seed) and `run(states, k)` (vmapped; one
+    seed unbatched, `over_seeds`), each compiled once.
 
     The states live on `placement`'s mesh (default: the first device alone); metrics and the
     finite flags come back replicated, so every process can read them. With `params_of` (one
@@ -161,11 +161,25 @@ def _out_of_memory_message(error: BaseException, what: str) -> str:
 
 
 def _chunk(learner: Learner, states: Any, num_updates: int, params_of: Callable | None):
-    states, metrics = jax.vmap(lambda s: run_updates(learner, s, num_updates))(states)
+    states, metrics = over_seeds(lambda s: run_updates(learner, s, num_updates))(states)
     if params_of is not None:
-        largest = jax.vmap(lambda s: max_abs(params_of(s)))(states)  # [N]
+        largest = over_seeds(lambda s: max_abs(params_of(s)))(states)  # [N]
         metrics = {**metrics, PARAM_METRIC: jnp.repeat(largest[:, None], num_updates, axis=1)}
     return states, metrics, finite_per_seed(states)
+
+
+def over_seeds(fn: Callable[[Any], Any]) -> Callable[[Any], Any]:
+    """`jax.vmap(fn)` over the leading seed axis; with one seed, `fn` on it with the axis put
+    back: vmap batches every nested scan and while loop again (a one-seed door update traced in
+    16 s under vmap, 7 s without)."""
+
+    def run(states: Any) -> Any:
+        if jax.tree.leaves(states)[0].shape[0] != 1:
+            return jax.vmap(fn)(states)
+        out = fn(jax.tree.map(lambda x: x[0], states))
+        return jax.tree.map(lambda x: x[None], out)
+
+    return run
 
 
 def max_abs(tree: Any) -> jax.Array:
