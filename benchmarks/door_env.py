@@ -243,7 +243,7 @@ def convergence(num_yaws: int = 4, cap: int = 6, max_steps: int = 400) -> dict:
         for _ in range(max_steps):
             action, plan = act(plan, state)
             data = mjx.get_data(env.model, state.env_state.data)
-            for _ in range(round(C.CONTROL_DT_S / env.model.opt.timestep)):
+            for _ in range(env.substeps):
                 _set_controls(data, np.asarray(action), ids)
                 mujoco.mj_step(env.model, data)
                 if data.nefc:

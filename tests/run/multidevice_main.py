@@ -92,17 +92,16 @@ def chunks_maker(learner):
 def resume_matches(root: Path, learner, chunks) -> bool:
     """4 updates in one go ≡ 2, checkpoint, restore on the 4-device mesh, 2 more (bit for bit);
     the checkpoint also restores onto one device."""
-    config = PPO_CONFIG
     whole, split = RunFolder(root / "whole").create(), RunFolder(root / "split").create()
-    runner.run_chunked(chunks, config, QUIET, whole, "test")
+    runner.run_chunked(chunks, PPO_CONFIG, QUIET, whole, "test")
     first = RunConfig(**{**QUIET.__dict__, "stop_after_updates": 2})
-    runner.run_chunked(chunks, config, first, split, "test")
-    runner.run_chunked(chunks, config, QUIET, split, "test", resume=True)
-    abstract = chunks.abstract_state(runner.seed_keys(config.seed, config.num_seeds))
+    runner.run_chunked(chunks, PPO_CONFIG, first, split, "test")
+    runner.run_chunked(chunks, PPO_CONFIG, QUIET, split, "test", resume=True)
+    abstract = chunks.abstract_state(runner.seed_keys(PPO_CONFIG.seed, PPO_CONFIG.num_seeds))
     a = Checkpoints(whole.checkpoints_path, keep=3).restore(abstract)[1]
     b = Checkpoints(split.checkpoints_path, keep=3).restore(abstract)[1]
     sharded = a.hidden.sharding.spec == jax.sharding.PartitionSpec(None, "devices")
-    one = runner.SeedChunks(learner).abstract_state(runner.seed_keys(config.seed, 2))
+    one = runner.SeedChunks(learner).abstract_state(runner.seed_keys(PPO_CONFIG.seed, 2))
     c = Checkpoints(whole.checkpoints_path, keep=3).restore(one)[1]  # as evaluation loads it
     same = all(
         np.array_equal(np.asarray(x), np.asarray(y)) and np.array_equal(np.asarray(x), z)
